@@ -1,0 +1,170 @@
+"""The controller's design parameters, validated once."""
+
+import dataclasses
+
+import numpy as np
+
+from ._validate import (finite_float, positive_float, sequence, spd_gain,
+                        vector)
+from .fuzzy import FuzzyBasis
+
+__all__ = ['ADSCDesign', 'adsc_design', 'PAPER_CENTERS', 'PAPER_WIDTH']
+
+#: Membership centres of every case of Section 5.
+PAPER_CENTERS = (-4.0, -2.0, 0.0, 2.0, 4.0)
+#: Membership width of every case of Section 5.
+PAPER_WIDTH = 1.5
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ADSCDesign:
+    """Design parameters of the adaptive fuzzy DSC law, order n.
+
+    Build it with `adsc_design`, which checks every entry. Indexing
+    follows the paper: ``c[i-1]`` is c_i, ``tau[i-2]`` is τ_i.
+
+    Attributes
+    ----------
+    c : tuple of n floats
+        Gains c_1..c_n of (15), (29), (40).
+    eps : tuple of n-1 floats
+        Robust gains ε_1*..ε_(n-1)* of the virtual laws.
+    mu : float
+        Robust gain μ_n* of the actual law (40).
+    vartheta : float
+        Smoothing constant ϑ of the tanh terms.
+    eta : tuple of n floats or None
+        σ-modification gains η_i (None where step i has no approximator).
+    Phi : tuple of n floats, arrays or None
+        Adaptation gains Φ_i (scalar or SPD matrix).
+    tau : tuple of n-1 floats
+        Filter time constants τ_2..τ_n.
+    pi : float
+        Leak π_n of the δ̂ law (43).
+    theta0 : tuple of n arrays or None
+        θ̂_i^0, the σ-modification target and the default θ̂_i(0).
+    delta0 : float
+        Initial estimate δ̂(0) of δ = 1/ρ.
+    centers, width : tuple of floats, float
+        Gaussian memberships shared by every input variable.
+    approximate : tuple of n bools
+        Whether step i has a fuzzy approximator (False where f_i = 0).
+    """
+
+    c: tuple
+    eps: tuple
+    mu: float
+    vartheta: float
+    eta: tuple
+    Phi: tuple
+    tau: tuple
+    pi: float
+    theta0: tuple
+    delta0: float
+    centers: tuple = PAPER_CENTERS
+    width: float = PAPER_WIDTH
+    approximate: tuple = ()
+
+    @property
+    def n(self):
+        """Order n of the plant the design is for."""
+        return len(self.c)
+
+    @property
+    def approximated_steps(self):
+        """Steps i (counting from 1) that have an approximator."""
+        return tuple(i + 1 for i, a in enumerate(self.approximate) if a)
+
+    def basis(self, i):
+        """The fuzzy basis ξ_i of step i (i inputs x1..xi)."""
+        return FuzzyBasis(self.centers, self.width, i)
+
+    def replace(self, **changes):
+        """Return a validated copy with some parameters changed."""
+        values = {f.name: getattr(self, f.name)
+                  for f in dataclasses.fields(self)}
+        values.update(changes)
+        return adsc_design(**values)
+
+
+def adsc_design(c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
+                centers=PAPER_CENTERS, width=PAPER_WIDTH, approximate=None):
+    """Validate the paper's design parameters and return an `ADSCDesign`.
+
+    The order n is ``len(c)``. Per-step parameters (`eta`, `Phi`,
+    `theta0`: n entries; `eps`, `tau`: n-1 entries) accept a scalar that
+    fills every entry.
+
+    Parameters
+    ----------
+    c : sequence of n floats
+        c_i > 0.
+    eps : float or sequence of n-1 floats
+        ε_i* > 0 (i = 1..n-1).
+    mu : float
+        μ_n* > 0.
+    vartheta : float
+        ϑ > 0.
+    eta : float or sequence of n floats
+        η_i > 0.
+    Phi : float or sequence of n (float or SPD matrix)
+        Φ_i: positive scalar or symmetric positive definite m**i square.
+    tau : float or sequence of n-1 floats
+        τ_i > 0 (i = 2..n), seconds.
+    pi : float
+        π_n > 0.
+    theta0 : float or sequence of n (float or vector)
+        θ̂_i^0 (a scalar fills all m**i entries).
+    delta0 : float
+        δ̂(0).
+    centers : sequence of floats, optional
+        Membership centres (default the paper's -4, -2, 0, 2, 4).
+    width : float, optional
+        Membership width (default 1.5).
+    approximate : sequence of n bools, optional
+        Steps with an approximator (default all). Entries of `eta`, `Phi`
+        and `theta0` of a step without one are ignored and may be None.
+
+    Returns
+    -------
+    ADSCDesign
+
+    Examples
+    --------
+    >>> d = adsc_design(c=[2.7, 1.5, 1.0], eps=[1.2, 5.5], mu=4,
+    ...                 vartheta=0.09, eta=1e-3, Phi=[85, 1, 40],
+    ...                 tau=0.02, pi=5, theta0=0.025, delta0=0.01)
+    >>> d.n, d.approximated_steps
+    (3, (1, 2, 3))
+    """
+    if np.ndim(c) != 1 or len(c) < 1:
+        raise ValueError(
+            f"c must be a sequence of n >= 1 gains c_i; got {c!r}")
+    n = len(c)
+    c = sequence("c", c, n, positive_float)
+    eps = sequence("eps", eps, n - 1, positive_float)
+    tau = sequence("tau", tau, n - 1, positive_float)
+    mu = positive_float("mu", mu)
+    vartheta = positive_float("vartheta", vartheta)
+    pi = positive_float("pi", pi)
+    delta0 = finite_float("delta0", delta0)
+    width = positive_float("width", width)
+    centers = tuple(FuzzyBasis(centers, width, 1).centers.tolist())
+    if approximate is None:
+        approximate = (True,) * n
+    approximate = sequence("approximate", approximate, n)
+    approximate = tuple(bool(a) for a in approximate)
+
+    m = len(centers)
+    eta = sequence("eta", eta, n)
+    Phi = sequence("Phi", Phi, n)
+    theta0 = sequence("theta0", theta0, n)
+    eta = tuple(positive_float(f"eta[{i}]", e) if a else None
+                for i, (e, a) in enumerate(zip(eta, approximate)))
+    Phi = tuple(spd_gain(f"Phi[{i}]", p, m ** (i + 1)) if a else None
+                for i, (p, a) in enumerate(zip(Phi, approximate)))
+    theta0 = tuple(vector(f"theta0[{i}]", th, m ** (i + 1)) if a else None
+                   for i, (th, a) in enumerate(zip(theta0, approximate)))
+    return ADSCDesign(c=c, eps=eps, mu=mu, vartheta=vartheta, eta=eta,
+                      Phi=Phi, tau=tau, pi=pi, theta0=theta0, delta0=delta0,
+                      centers=centers, width=width, approximate=approximate)
