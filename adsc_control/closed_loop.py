@@ -134,6 +134,7 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
         {float(t) for block in syslist
          for t in getattr(block, 'breakpoints', ())}))
     sys.design = design
+    sys.evaluations = getattr(controller, 'evaluations', None)
     return sys
 
 
@@ -216,7 +217,9 @@ def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
     cuts = [float(b) for b in breakpoints if T[0] < b < T[-1]]
     edges = [T[0], *sorted(cuts), T[-1]]
     x0 = np.asarray(initial_state, dtype=float)
-    pieces = []
+    counter = getattr(sys, 'evaluations', None)
+    start = counter.count if counter is not None else 0
+    pieces, successes, messages = [], [], []
     for a, b in zip(edges[:-1], edges[1:]):
         keep = (T >= a) & (T < b) if b < T[-1] else (T >= a)
         pts = np.unique(np.concatenate(([a], T[keep], [b])))
@@ -228,18 +231,23 @@ def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
                 f"simulation of '{sys.name}' diverged: the state is not "
                 f"finite from t = {resp.time[bad.argmax()]:.6g} s")
         x0 = states[:, -1]
+        successes.append(resp.success)
+        messages.append(resp.message)
         take = np.isin(resp.time, T[keep])
         pieces.append((resp.time[take], resp.outputs[:, take],
                        states[:, take]))
         last = resp
-    if len(pieces) == 1:
-        return last
-    return control.TimeResponseData(
-        np.concatenate([p[0] for p in pieces]),
-        np.concatenate([p[1] for p in pieces], axis=1),
-        np.concatenate([p[2] for p in pieces], axis=1),
-        np.zeros((0, T.size)), issiso=sys.issiso(),
-        output_labels=sys.output_labels, state_labels=sys.state_labels,
-        input_labels=sys.input_labels, sysname=sys.name,
-        title=f"Input/output response for {sys.name}",
-        params=kwargs.get('params'), success=True)
+    if len(pieces) > 1:
+        last = control.TimeResponseData(
+            np.concatenate([p[0] for p in pieces]),
+            np.concatenate([p[1] for p in pieces], axis=1),
+            np.concatenate([p[2] for p in pieces], axis=1),
+            np.zeros((0, T.size)), issiso=sys.issiso(),
+            output_labels=sys.output_labels, state_labels=sys.state_labels,
+            input_labels=sys.input_labels, sysname=sys.name,
+            title=f"Input/output response for {sys.name}",
+            params=kwargs.get('params'), success=all(successes),
+            message="; ".join(m for m in messages if m) or None)
+    if counter is not None:
+        last.rhs_evaluations = counter.count - start
+    return last

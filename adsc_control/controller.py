@@ -6,7 +6,22 @@ import control
 
 from .design import ADSCDesign
 
-__all__ = ['adsc_controller', 'controller_signals']
+__all__ = ['adsc_controller', 'controller_signals', 'EvaluationCounter']
+
+
+class EvaluationCounter:
+    """Counts calls of a block's update function.
+
+    python-control evaluates each subsystem's update function once per
+    right-hand-side evaluation of an interconnected system, so the
+    controller's count is the closed loop's RHS count.
+    """
+
+    def __init__(self):
+        self.count = 0
+
+    def __repr__(self):
+        return f"EvaluationCounter(count={self.count})"
 
 
 def controller_signals(design):
@@ -46,7 +61,9 @@ def adsc_controller(design, **kwargs):
     states      ``delta_hat``                               δ̂, estimate of 1/ρ
     ==========  ==========================================  ===============
 
-    The τ_i used for dy_id/dt are the design's; `adsc_closed_loop` builds
+    ``sys.evaluations.count`` counts the update-function calls (the
+    closed loop's right-hand-side evaluations). The τ_i used for dy_id/dt
+    are the design's; `adsc_closed_loop` builds
     the `dsc_filter` blocks from the same design.
 
     Parameters
@@ -106,7 +123,10 @@ def adsc_controller(design, **kwargs):
             alpha += S[-2]
         return S, psi, alpha
 
+    counter = EvaluationCounter()
+
     def updfcn(t, x, u, params):
+        counter.count += 1
         S, psi, alpha = laws(u)
         return [S[-1] * alpha - pi * x[0]]
 
@@ -120,4 +140,6 @@ def adsc_controller(design, **kwargs):
     kwargs.setdefault('inputs', inputs)
     kwargs.setdefault('outputs', outputs)
     kwargs.setdefault('states', states)
-    return control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys = control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys.evaluations = counter
+    return sys
