@@ -16,6 +16,7 @@ from .design import ADSCDesign, adsc_design, PAPER_CENTERS, PAPER_WIDTH
 from .controller import adsc_controller
 from .closed_loop import adsc_closed_loop, state_vector, simulate
 from .cases import PaperCase, paper_case
+from . import figures, metrics
 
 __version__ = "0.1.0"
 

@@ -16,7 +16,12 @@ __all__ = ['PaperCase', 'paper_case', 'OVERRIDES']
 
 #: Names `paper_case` accepts as overrides (the paper's symbols).
 OVERRIDES = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
-             'theta0', 'delta0', 'x0', 't1', 'rho', 'f0', 't_final')
+             'theta0', 'delta0', 'b0', 'x0', 'fault', 't1', 'rho', 'f0',
+             't_final')
+
+
+_DESIGN_NAMES = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
+                 'theta0', 'delta0', 'b0')
 
 
 @dataclasses.dataclass(eq=False)
@@ -111,18 +116,93 @@ _CASE1 = dict(
     design=dict(c=(2.7, 1.5, 1.0), eps=(1.2, 5.5), mu=4.0, vartheta=0.09,
                 eta=1e-3, Phi=(85.0, 1.0, 40.0), tau=0.02, pi=5.0,
                 theta0=0.025, delta0=0.01),
-    x0=(1.0, 0.5, 0.0), t1=5.0, rho=_paper_rho, f0=_paper_f0, t_final=20.0)
+    x0=(1.0, 0.5, 0.0), fault=True, t1=5.0, rho=_paper_rho, f0=_paper_f0,
+    t_final=20.0)
 
 
-def _case1_blocks(x0):
+def _case1_blocks():
     plant = strict_feedback_plant([_case1_f1, _case1_f2, _case1_f3],
                                   delta=_case1_delta)
     reference = reference_signal(math.sin, math.cos)
     return plant, reference
 
 
-_CASES = {1: (_CASE1, _case1_blocks)}
+# -- Case 2: one-link manipulator with a brush DC motor (64) -----------------
 
+def _case2_f2(t, x):
+    # 4 sin t depends on t, not on x̄_2: no approximator of x̄_2 can learn
+    # it, so it acts on step 2 as a bounded disturbance.
+    return -2.2 * math.sin(x[0]) - x[1] + 4.0 * math.sin(t)
+
+
+def _case2_f3(t, x):
+    return -5.0 * x[1] - 0.5 * x[2]
+
+
+def _case2_yd(t):
+    return math.sin(t) * (1.0 - math.exp(-0.1 * t * t))
+
+
+def _case2_dyd(t):
+    g = math.exp(-0.1 * t * t)
+    return math.cos(t) * (1.0 - g) + math.sin(t) * 0.2 * t * g
+
+
+_CASE2 = dict(
+    title="one-link manipulator with a brush DC motor (64)",
+    design=dict(_CASE1['design'], vartheta=0.15, eta=(None, 0.05, 0.05),
+                Phi=(None, 1.0, 40.0), tau=(0.01, 0.15),
+                theta0=(None, 0.025, 0.025),
+                approximate=(False, True, True)),
+    x0=(0.5, 0.5, 0.5), fault=True, t1=5.0, rho=_paper_rho, f0=_paper_f0,
+    t_final=20.0)
+
+
+def _case2_blocks():
+    plant = strict_feedback_plant([None, _case2_f2, _case2_f3])
+    reference = reference_signal(_case2_yd, _case2_dyd)
+    return plant, reference
+
+
+# -- Case 3: ship autopilot (65) ---------------------------------------------
+
+SHIP_K = 9.5e-7          #: ship gain K_ns of (65)
+SHIP_OMEGA = 1.25        #: natural frequency ω_n of (65), rad/s
+SHIP_ZETA = 0.8          #: damping ratio ζ of (65)
+#: rudder-to-yaw-acceleration gain K ω_n² of (65), the b of the plant
+SHIP_GAIN = SHIP_K * SHIP_OMEGA ** 2
+
+
+def _case3_f2(t, x):
+    return -2.0 * SHIP_ZETA * SHIP_OMEGA * x[1] - SHIP_OMEGA ** 2 * x[0]
+
+
+def _case3_yd(t):
+    return 10.0 * math.sin(t)
+
+
+def _case3_dyd(t):
+    return 10.0 * math.cos(t)
+
+
+_CASE3 = dict(
+    title="ship autopilot (65)",
+    design=dict(c=(2.7, 1.5), eps=(1.2,), mu=4.0, vartheta=0.09,
+                eta=(None, 1e-3), Phi=(None, 40.0), tau=(0.02,), pi=5.0,
+                theta0=(None, 0.025), delta0=0.01,
+                approximate=(False, True), b0=SHIP_GAIN),
+    x0=(35.0, 0.0), fault=False, t1=5.0, rho=_paper_rho, f0=_paper_f0,
+    t_final=30.0)
+
+
+def _case3_blocks():
+    plant = strict_feedback_plant([None, _case3_f2], b=SHIP_GAIN)
+    reference = reference_signal(_case3_yd, _case3_dyd)
+    return plant, reference
+
+
+_CASES = {1: (_CASE1, _case1_blocks), 2: (_CASE2, _case2_blocks),
+          3: (_CASE3, _case3_blocks)}
 
 def paper_case(number, **overrides):
     """Build a simulation case of Section 5 with the paper's parameters.
@@ -130,11 +210,30 @@ def paper_case(number, **overrides):
     Parameters
     ----------
     number : int
-        The case: 1 (third-order system (61)).
+        The case: 1 (third-order system (61)), 2 (one-link manipulator with
+        a brush DC motor (64)), 3 (ship autopilot (65)).
     **overrides
-        Any of ``c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0``
-        (design, see `adsc_design`), ``x0`` (plant initial state), ``t1``,
-        ``rho``, ``f0`` (fault, see `actuator_fault`) and ``t_final``.
+        Any of ``c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
+        b0`` (design, see `adsc_design`), ``x0`` (plant initial state),
+        ``fault`` (bool), ``t1``, ``rho``, ``f0`` (fault, see
+        `actuator_fault`) and ``t_final``.
+
+    Notes
+    -----
+    Cases 1 and 2 are the paper's, parameters and fault model included
+    (ρ = 0.5 + 0.45 sin t, f0 = 0.01 sin t from t1 = 5 s).
+
+    Case 3 leaves its settings to the paper's reference [44]. Its input
+    gain b = K ω_n² ≈ 1.48e-6 breaks the literal law u = -δ̂ α_2: δ̂ would
+    have to reach about 1/b ≈ 7e5 while the leak π δ̂ drains it, and the
+    heading never tracks (``paper_case(3, b0=1.0)`` shows this: max|e| is
+    about 10 deg). The preset therefore gives the controller the known
+    nominal gain b0 = K ω_n², so that the rudder command is
+    u_s = -δ̂ α_2 / b0 and δ̂ estimates 1/ρ as in Cases 1 and 2; ρ and f0
+    stay unknown to it. The design is Case 1's with step 1 unapproximated
+    (f_1 = 0). The paper shows no δ figure for Case 3 and describes no
+    fault there, so the default is fault-free; ``paper_case(3,
+    fault=True)`` applies the paper's fault model to the rudder.
 
     Returns
     -------
@@ -156,16 +255,26 @@ def paper_case(number, **overrides):
     preset, blocks = _CASES[number]
     design_args = dict(preset['design'])
     design_args.update({k: v for k, v in overrides.items()
-                        if k in design_args})
+                        if k in _DESIGN_NAMES})
     design = adsc_design(**design_args)
     n = design.n
     x0 = sequence("x0", overrides.get('x0', preset['x0']), n, finite_float)
     t_final = positive_float("t_final", overrides.get('t_final',
                                                       preset['t_final']))
-    fault = actuator_fault(rho=overrides.get('rho', preset['rho']),
-                           f0=overrides.get('f0', preset['f0']),
-                           t1=overrides.get('t1', preset['t1']))
-    plant, reference = blocks(x0)
+    fault_on = overrides.get('fault', preset['fault'])
+    if not isinstance(fault_on, bool):
+        raise TypeError(f"fault must be True or False; got {fault_on!r}")
+    if fault_on:
+        fault = actuator_fault(rho=overrides.get('rho', preset['rho']),
+                               f0=overrides.get('f0', preset['f0']),
+                               t1=overrides.get('t1', preset['t1']))
+    else:
+        given = sorted({'rho', 'f0', 't1'} & set(overrides))
+        if given:
+            raise ValueError(f"fault=False takes no {given}; pass fault=True "
+                             f"to set them")
+        fault = actuator_fault()
+    plant, reference = blocks()
     closed_loop = adsc_closed_loop(plant, fault, reference, design)
     initial = {f'x{i}': x0[i - 1] for i in range(1, n + 1)}
     initial.update({f'theta{i}': design.theta0[i - 1]

@@ -4,11 +4,12 @@ import argparse
 import json
 import pathlib
 import sys
+import threading
 import time
 
 __all__ = ['main', 'reproduce_case']
 
-CASES = {'case1': 1}
+CASES = {'case1': 1, 'case2': 2, 'case3': 3}
 
 
 def reproduce_case(number, out, stream=sys.stdout):
@@ -28,8 +29,10 @@ def reproduce_case(number, out, stream=sys.stdout):
     print(f"case {number}: {case.title}, simulating 0..{case.t_final:g} s "
           f"({case.closed_loop.nstates} states) ...", file=stream, flush=True)
     start = time.perf_counter()
-    response = case.simulate()
+    with _Progress(case.closed_loop.evaluations, case.t_final, stream):
+        response = case.simulate()
     wall = time.perf_counter() - start
+    print(f"case {number}: done in {wall:.2f} s", file=stream, flush=True)
     metrics = case_metrics(response, case.t_final)
     metrics.update(case=number, rhs_evaluations=response.rhs_evaluations,
                    wall_time_s=wall)
@@ -42,6 +45,32 @@ def reproduce_case(number, out, stream=sys.stdout):
     (out / f"case{number}_metrics.json").write_text(
         json.dumps(metrics, indent=2) + "\n")
     return metrics
+
+
+class _Progress:
+    """Print the simulated time every `period` s while a run goes on."""
+
+    def __init__(self, counter, t_final, stream, period=1.0):
+        self.counter, self.t_final = counter, t_final
+        self.stream, self.period = stream, period
+        self.done = threading.Event()
+
+    def _tick(self):
+        while not self.done.wait(self.period):
+            t = self.counter.t
+            if t is not None:
+                print(f"  ... t = {t:5.2f} of {self.t_final:g} s",
+                      file=self.stream, flush=True)
+
+    def __enter__(self):
+        if self.counter is not None:
+            self.thread = threading.Thread(target=self._tick, daemon=True)
+            self.thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self.done.set()
+        return False
 
 
 def build_parser():

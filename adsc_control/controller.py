@@ -19,9 +19,10 @@ class EvaluationCounter:
 
     def __init__(self):
         self.count = 0
+        self.t = None           # time of the latest call (for progress)
 
     def __repr__(self):
-        return f"EvaluationCounter(count={self.count})"
+        return f"EvaluationCounter(count={self.count}, t={self.t})"
 
 
 def controller_signals(design):
@@ -45,11 +46,12 @@ def adsc_controller(design, **kwargs):
         ψ_2d     = -f̂_1 - ε_1 tanh(ε_1 S_1/ϑ) - c_1 S_1 + dy_d/dt
         ψ_(i+1)d = -f̂_i - ε_i tanh(ε_i S_i/ϑ) - c_i S_i - S_(i-1) + dy_id/dt
         α_n      =  f̂_n + μ_n tanh(μ_n S_n/ϑ) + c_n S_n + S_(n-1) - dy_nd/dt
-        u        = -δ̂ α_n
+        u        = -δ̂ α_n / b0
         dδ̂/dt    =  S_n α_n - π_n δ̂
 
     f̂_i = θ̂_iᵀξ_i comes from the approximator blocks (0 for a step
     without one). For n = 1 there is no virtual law and no S_0 term.
+    b0 is the design's known nominal input gain (1 in the paper's law).
 
     ==========  ==========================================  ===============
     signal      names                                       meaning
@@ -93,6 +95,7 @@ def adsc_controller(design, **kwargs):
     n = design.n
     c, eps, mu = design.c, design.eps, design.mu
     tau, pi, vt = design.tau, design.pi, design.vartheta
+    inv_b0 = 1.0 / design.b0
     # where each step's f̂_i sits in the input vector (None: f̂_i = 0)
     first_fhat = 2 * n + 1
     fhat_at = [None] * n
@@ -127,13 +130,14 @@ def adsc_controller(design, **kwargs):
 
     def updfcn(t, x, u, params):
         counter.count += 1
+        counter.t = t
         S, psi, alpha = laws(u)
         return [S[-1] * alpha - pi * x[0]]
 
     def outfcn(t, x, u, params):
         dh = float(x[0])
         S, psi, alpha = laws(u)
-        return S + psi + [alpha, -dh * alpha, dh]
+        return S + psi + [alpha, -dh * alpha * inv_b0, dh]
 
     inputs, outputs, states = controller_signals(design)
     kwargs.setdefault('name', 'controller')

@@ -49,6 +49,10 @@ class ADSCDesign:
         Gaussian memberships shared by every input variable.
     approximate : tuple of n bools
         Whether step i has a fuzzy approximator (False where f_i = 0).
+    b0 : float
+        Known nominal input gain: the command is u = -δ̂ α_n / b0. The
+        paper's law is b0 = 1; a plant whose input gain is far from 1
+        (Case 3) needs its nominal value here, while ρ stays unknown.
     """
 
     c: tuple
@@ -64,6 +68,7 @@ class ADSCDesign:
     centers: tuple = PAPER_CENTERS
     width: float = PAPER_WIDTH
     approximate: tuple = ()
+    b0: float = 1.0
 
     @property
     def n(self):
@@ -88,7 +93,8 @@ class ADSCDesign:
 
 
 def adsc_design(c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
-                centers=PAPER_CENTERS, width=PAPER_WIDTH, approximate=None):
+                centers=PAPER_CENTERS, width=PAPER_WIDTH, approximate=None,
+                b0=1.0):
     """Validate the paper's design parameters and return an `ADSCDesign`.
 
     The order n is ``len(c)``. Per-step parameters (`eta`, `Phi`,
@@ -124,6 +130,9 @@ def adsc_design(c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
     approximate : sequence of n bools, optional
         Steps with an approximator (default all). Entries of `eta`, `Phi`
         and `theta0` of a step without one are ignored and may be None.
+    b0 : float, optional
+        Known nominal input gain, nonzero (default 1, the paper's law
+        u = -δ̂ α_n). The command becomes u = -δ̂ α_n / b0.
 
     Returns
     -------
@@ -148,6 +157,9 @@ def adsc_design(c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
     vartheta = positive_float("vartheta", vartheta)
     pi = positive_float("pi", pi)
     delta0 = finite_float("delta0", delta0)
+    b0 = finite_float("b0", b0)
+    if b0 == 0:
+        raise ValueError("b0 must be nonzero; got 0.0")
     width = positive_float("width", width)
     centers = tuple(FuzzyBasis(centers, width, 1).centers.tolist())
     if approximate is None:
@@ -167,4 +179,5 @@ def adsc_design(c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
                    for i, (th, a) in enumerate(zip(theta0, approximate)))
     return ADSCDesign(c=c, eps=eps, mu=mu, vartheta=vartheta, eta=eta,
                       Phi=Phi, tau=tau, pi=pi, theta0=theta0, delta0=delta0,
-                      centers=centers, width=width, approximate=approximate)
+                      centers=centers, width=width, approximate=approximate,
+                      b0=b0)

@@ -212,10 +212,17 @@ def figure_16(response):
 
 
 def figure_17(response):
-    """Figure 17: Case 3 rudder command u_s."""
-    return control_figure(
-        response, 'Figure 17. The curve of control input $u_s(t)$ (Case 3)',
-        3, label='$u_s(t)$')
+    """Figure 17: Case 3 rudder command u_s (whole run, and after 1 s)."""
+    fig, (top, bottom) = _axes(
+        'Figure 17. The curve of control input $u_s(t)$ (Case 3)', rows=2)
+    t, u = response.time, _signal(response, 'u')
+    top.plot(t, u, label='$u_s(t)$')
+    late = t >= 1.0
+    bottom.plot(t[late], u[late], label='$u_s(t)$, $t \\geq 1$ s')
+    for ax in (top, bottom):
+        ax.set_ylabel(f'rudder $u_s$ ({UNITS[3]["u"]})')
+        ax.legend(loc='upper right')
+    return fig
 
 
 #: Figure number -> function.

@@ -15,6 +15,13 @@ def case1_response(case1):
     return case1.simulate()
 
 
+@pytest.fixture(scope="session")
+def responses(case1_response):
+    """Each case's default response, keyed by case number."""
+    return {1: case1_response, 2: ac.paper_case(2).simulate(),
+            3: ac.paper_case(3).simulate()}
+
+
 def signal(response, name):
     """One named output of a TimeResponseData as a 1-D array."""
     return np.asarray(response.outputs[response.output_labels.index(name)])

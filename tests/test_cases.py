@@ -83,6 +83,8 @@ def test_overrides():
 
 @pytest.mark.parametrize("args, kwargs, match", [
     ((4,), {}, "number must be one of"),
+    ((0,), {}, "number must be one of"),
+    ((1,), dict(fault=False, rho=0.5), "fault=False takes no"),
     ((1,), dict(gamma=1.0), r"unknown override\(s\) \['gamma'\]; valid"),
     ((1,), dict(x0=[1.0, 2.0]), "x0 must have 3 entries"),
     ((1,), dict(t_final=0.0), "t_final must be positive"),
@@ -100,3 +102,60 @@ def test_swapped_fault_free_loop_tracks(case1):
     r = ac.simulate(cl, case1.timepts(), case1.initial_state)
     e = signal(r, 'e')
     assert np.abs(e[r.time >= 2]).max() <= 0.05
+
+
+def test_case2_tracks_as_in_the_paper(responses):
+    r = responses[2]
+    assert r.success and np.all(np.isfinite(r.states))
+    assert np.abs(signal(r, 'e')[r.time >= 2]).max() <= 0.13
+    assert np.abs(r.states).max() < 1e4
+    t = r.time
+    np.testing.assert_allclose(signal(r, 'yd'),
+                               np.sin(t) * (1 - np.exp(-0.1 * t ** 2)),
+                               atol=1e-15)
+    x1, x2 = signal(r, 'x1'), signal(r, 'x2')
+    np.testing.assert_allclose(signal(r, 'f2'),
+                               -2.2 * np.sin(x1) - x2 + 4 * np.sin(t),
+                               atol=1e-12)
+    assert 'f1_hat' not in r.output_labels          # f_1 = 0: no approximator
+
+
+def test_case2_parameters():
+    d = paper_case(2).design
+    assert d.approximated_steps == (2, 3)
+    assert d.vartheta == 0.15 and d.eta[1:] == (0.05, 0.05)
+    assert d.tau == (0.01, 0.15) and d.c == (2.7, 1.5, 1.0)
+
+
+def test_case3_default_tracks(responses):
+    r = responses[3]
+    assert r.success and r.time[-1] == 30.0
+    assert np.abs(signal(r, 'e')[r.time >= 10]).max() <= 0.05
+    np.testing.assert_array_equal(signal(r, 'rho'), 1.0)   # fault-free
+
+
+def test_case3_literal_law_fails():
+    case = paper_case(3, b0=1.0)
+    r = case.simulate()
+    assert np.abs(signal(r, 'e')[r.time >= 10]).max() > 5
+
+
+def test_case3_gain_is_handled_by_b0():
+    case = paper_case(3)
+    b = 9.5e-7 * 1.25 ** 2
+    assert case.design.b0 == pytest.approx(b)
+    # the plant keeps the true gain: x2' = b v + f2
+    assert case.plant.dynamics(0, [0.0, 0.0], [1.0])[1] == pytest.approx(b)
+    # the controller normalizes its command by b0
+    ctrl = [s for s in case.closed_loop.syslist if s.name == 'controller'][0]
+    out = ctrl.output(0.0, [2.0], [1.0, 0.5, 0.0, 0.0, 0.0, 0.1])
+    alpha, u = out[ctrl.output_labels.index('alpha')], out[
+        ctrl.output_labels.index('u')]
+    assert u == pytest.approx(-2.0 * alpha / b)
+
+
+def test_case3_fault_is_selectable():
+    case = paper_case(3, fault=True)
+    assert case.closed_loop.breakpoints == (5.0,)
+    assert case.fault.output(6.0, [], [1.0])[1] == pytest.approx(
+        0.5 + 0.45 * math.sin(6.0))

@@ -6,9 +6,12 @@ matplotlib.use('Agg')
 from adsc_control.figures import CASE_FIGURES, FIGURES, make_figure
 
 
-@pytest.mark.parametrize("number", CASE_FIGURES[1])
-def test_case1_figures_are_titled_and_labelled(number, case1_response):
-    fig = make_figure(number, case1_response)
+CASE_OF = {k: case for case, ks in CASE_FIGURES.items() for k in ks}
+
+
+@pytest.mark.parametrize("number", sorted(FIGURES))
+def test_figures_are_titled_and_labelled(number, responses):
+    fig = make_figure(number, responses[CASE_OF[number]])
     assert fig._suptitle.get_text().startswith(f"Figure {number}.")
     for ax in fig.axes:
         assert '(' in ax.get_xlabel() and ')' in ax.get_xlabel()
