@@ -1,11 +1,14 @@
 """Wiring the blocks with `control.interconnect`, and simulating them."""
 
+import weakref
+
 import numpy as np
 
 import control
 
 from .controller import adsc_controller
 from .design import ADSCDesign
+from .fast import one_pass_system
 from .filters import dsc_filter
 from .fuzzy import fuzzy_approximator
 
@@ -179,12 +182,29 @@ def state_vector(sys, default=0.0, **values):
     return x0
 
 
-def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
+_ONE_PASS = weakref.WeakKeyDictionary()
+
+
+def _one_pass(sys):
+    """The one-pass evaluator of `sys` (cached), or None."""
+    if sys not in _ONE_PASS:
+        _ONE_PASS[sys] = one_pass_system(sys)
+    return _ONE_PASS[sys]
+
+
+def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
+             **kwargs):
     """Simulate `sys` with `control.input_output_response`, split at jumps.
 
     The right-hand side jumps at each breakpoint (the fault onset t1);
     the integration is restarted there, so the result does not depend on
     whether the solver happens to step across it.
+
+    With `fast` (the default), an interconnected system without inputs
+    is simulated through `one_pass_system`, which evaluates the same
+    blocks once each per call instead of in python-control's fixed-point
+    loop: the same numbers (bit for bit in the tests), about 3 times
+    sooner. Where the blocks' feedthrough loops, the stock loop is used.
 
     Parameters
     ----------
@@ -196,6 +216,8 @@ def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
         State at ``timepts[0]``.
     breakpoints : sequence of float, optional
         Times of discontinuity (default ``sys.breakpoints`` if present).
+    fast : bool, optional
+        Use the one-pass evaluation where possible (default True).
     **kwargs
         Forwarded to `control.input_output_response` (for instance
         `solve_ivp_kwargs`, `solve_ivp_method`, `params`).
@@ -209,6 +231,9 @@ def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
     RuntimeError
         If the solver fails or the state becomes non-finite.
     """
+    if fast and isinstance(sys, control.InterconnectedSystem) \
+            and not sys.ninputs:
+        sys = _one_pass(sys) or sys
     T = np.asarray(timepts, dtype=float).reshape(-1)
     if T.size < 2 or np.any(np.diff(T) <= 0):
         raise ValueError("timepts must be increasing with at least 2 points")
@@ -230,7 +255,7 @@ def simulate(sys, timepts, initial_state, breakpoints=None, **kwargs):
             raise RuntimeError(
                 f"simulation of '{sys.name}' diverged: the state is not "
                 f"finite from t = {resp.time[bad.argmax()]:.6g} s")
-        x0 = states[:, -1]
+        x0 = np.array(states[:, -1])
         successes.append(resp.success)
         messages.append(resp.message)
         take = np.isin(resp.time, T[keep])

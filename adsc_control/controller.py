@@ -103,9 +103,19 @@ def adsc_controller(design, **kwargs):
         fhat_at[i - 1] = first_fhat + k
     tanh = math.tanh
 
+    last = [None, None]          # the latest (input, laws): the output and
+                                 # update functions see the same input
+
     def laws(u):
         """Return (S_1..S_n, ψ_2d..ψ_nd, α_n) from the input vector."""
         u = u.tolist()
+        if u == last[0]:
+            return last[1]
+        last[0] = u
+        last[1] = _laws(u)
+        return last[1]
+
+    def _laws(u):
         fh = [0.0 if k is None else u[k] for k in fhat_at]
         S = [u[0] - u[n]]               # S_1 = x_1 - y_d
         dyref = u[n + 1]                # dy_d/dt, then dy_id/dt
@@ -145,5 +155,6 @@ def adsc_controller(design, **kwargs):
     kwargs.setdefault('outputs', outputs)
     kwargs.setdefault('states', states)
     sys = control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys.feedthrough = True
     sys.evaluations = counter
     return sys

@@ -75,5 +75,6 @@ def actuator_fault(rho=1.0, f0=0.0, t1=0.0, **kwargs):
     kwargs.setdefault('inputs', ['u'])
     kwargs.setdefault('outputs', ['v', 'rho'])
     sys = control.NonlinearIOSystem(None, outfcn, **kwargs)
+    sys.feedthrough = True
     sys.breakpoints = (t1,)
     return sys

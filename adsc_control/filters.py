@@ -64,5 +64,6 @@ def dsc_filter(tau, index=2, **kwargs):
     kwargs.setdefault('outputs', [f'y{index}d'])
     kwargs.setdefault('states', [f'y{index}d'])
     sys = control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys.feedthrough = False
     sys.tau = tau
     return sys

@@ -66,10 +66,7 @@ class FuzzyBasis:
         self.width = positive_float("width", width)
         self.n_inputs = int(n_inputs)
         self.size = self.centers.size ** self.n_inputs
-        self._centers = self.centers.tolist()
-        self._inv_w2 = 1.0 / self.width ** 2
-        self._cmin, self._cmax = min(self._centers), max(self._centers)
-        self._memo = {}
+        self._grid = _Grid.shared(self.centers.tolist(), self.width)
 
     def __repr__(self):
         return (f"FuzzyBasis(centers={self.centers.tolist()}, "
@@ -91,49 +88,86 @@ class FuzzyBasis:
         ``-((x-c_k)^2 - (x-c_n)^2)/w^2 = -(c_n-c_k)(2x-c_k-c_n)/w^2``.
         Every entry is finite and each row sums to 1 for any finite x.
         """
-        return np.array([self._row(float(x))
+        return np.array([self._grid.row(float(x))
                          for x in np.asarray(xbar, dtype=float).reshape(-1)])
-
-    def _row(self, x):
-        # plain floats: for m ~ 5 this is several times faster than numpy
-        if x != x:
-            return [math.nan] * len(self._centers)
-        x = min(max(x, -_CLIP), _CLIP)
-        centers = self._centers
-        if x >= self._cmax:
-            cn = self._cmax
-        elif x <= self._cmin:
-            cn = self._cmin
-        else:
-            cn = min(centers, key=lambda ck: abs(x - ck))
-        two_x = 2.0 * x
-        scale = self._inv_w2
-        weights = [math.exp((cn - ck) * (ck + cn - two_x) * scale)
-                   for ck in centers]
-        total = sum(weights)
-        return [w / total for w in weights]
 
     def __call__(self, xbar):
         """Return ξ(x̄), the normalized basis of length m**n_inputs.
 
-        The result is read-only: the last few values are memoized, since
-        python-control evaluates each block several times per step at the
-        same input.
+        The result is read-only: recent values are memoized (and shared
+        by every basis on the same centres and width), since each block
+        is evaluated more than once per step at the same input, and the
+        basis of x̄_i is the Kronecker product of that of x̄_(i-1) and the
+        memberships of x_i.
         """
         key = tuple(np.asarray(xbar, dtype=float).reshape(-1).tolist())
-        xi = self._memo.get(key)
-        if xi is not None:
-            return xi
         if len(key) != self.n_inputs:
             raise ValueError(
                 f"xbar must have {self.n_inputs} entries; got {len(key)}")
-        xi = np.array(self._row(key[0]))
-        for x in key[1:]:
-            xi = (xi[:, None] * np.array(self._row(x))).reshape(-1)
-        xi.setflags(write=False)
-        if len(self._memo) >= 4:
-            self._memo.clear()
-        self._memo[key] = xi
+        return self._grid.basis(key)
+
+
+class _Grid:
+    """Memoized memberships and basis products of one set of centres."""
+
+    _shared = {}
+
+    @classmethod
+    def shared(cls, centers, width):
+        key = (tuple(centers), width)
+        if key not in cls._shared:
+            cls._shared[key] = cls(*key)
+        return cls._shared[key]
+
+    def __init__(self, centers, width):
+        self.centers = [float(c) for c in centers]
+        self.cmin, self.cmax = min(self.centers), max(self.centers)
+        self.inv_w2 = 1.0 / width ** 2
+        self.rows, self.products = {}, {}
+
+    def row(self, x):
+        """Normalized memberships of one variable at x (read-only)."""
+        r = self.rows.get(x)
+        if r is not None:
+            return r
+        key = x
+        if x != x:
+            r = np.full(len(self.centers), math.nan)
+        else:
+            # plain floats: for m ~ 5 several times faster than numpy
+            x = min(max(x, -_CLIP), _CLIP)
+            if x >= self.cmax:
+                cn = self.cmax
+            elif x <= self.cmin:
+                cn = self.cmin
+            else:
+                cn, gap = self.centers[0], abs(x - self.centers[0])
+                for ck in self.centers:
+                    if abs(x - ck) < gap:
+                        cn, gap = ck, abs(x - ck)
+            two_x, scale = 2.0 * x, self.inv_w2
+            w = [math.exp((cn - ck) * (ck + cn - two_x) * scale)
+                 for ck in self.centers]
+            total = sum(w)
+            r = np.array([wk / total for wk in w])
+        r.setflags(write=False)
+        if len(self.rows) >= 64:
+            self.rows.clear()
+        self.rows[key] = r
+        return r
+
+    def basis(self, key):
+        """ξ at the point `key` (a tuple): kron of the rows, memoized."""
+        if len(key) == 1:
+            return self.row(key[0])
+        xi = self.products.get(key)
+        if xi is None:
+            xi = (self.basis(key[:-1])[:, None]
+                  * self.row(key[-1])).reshape(-1)
+            xi.setflags(write=False)
+            if len(self.products) >= 64:
+                self.products.clear()
+            self.products[key] = xi
         return xi
 
 
@@ -192,17 +226,24 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
     eta = positive_float("eta", eta)
     target = vector("theta0", theta0, size)
 
+    grid = basis._grid
+
+    def xi_at(u):
+        # ξ(x̄_i) from the block input, memoized in the shared grid
+        return grid.basis(tuple(u[:nx].tolist()))
+
     if np.ndim(gain) == 0:
+        # Φ ξ S - η Φ (θ - θ0) with the constant parts folded
+        leak, offset = gain * eta, gain * eta * target
+
         def updfcn(t, theta, u, params):
-            xi = basis(u[:nx])
-            return gain * (xi * u[nx] - eta * (theta - target))
+            return xi_at(u) * (gain * u[nx]) - leak * theta + offset
     else:
         def updfcn(t, theta, u, params):
-            xi = basis(u[:nx])
-            return gain @ (xi * u[nx] - eta * (theta - target))
+            return gain @ (xi_at(u) * u[nx] - eta * (theta - target))
 
     def outfcn(t, theta, u, params):
-        return basis(u[:nx]) @ theta
+        return [xi_at(u) @ theta]
 
     kwargs.setdefault('name', f'approx{i}')
     kwargs.setdefault('inputs', [f'x{j}' for j in range(1, nx + 1)]
@@ -210,5 +251,6 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
     kwargs.setdefault('outputs', [f'f{i}_hat'])
     kwargs.setdefault('states', [f'theta{i}[{k}]' for k in range(size)])
     sys = control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys.feedthrough = sys.input_labels[:nx]     # f̂_i depends on x̄_i, not S_i
     sys.basis = basis
     return sys

@@ -81,8 +81,14 @@ def strict_feedback_plant(f, delta=None, b=1.0, **kwargs):
     if b == 0:
         raise ValueError("b must be nonzero; got 0.0")
 
+    last = [None, None]          # the latest ((t, x), f values)
+
     def f_values(t, x):
-        return [fi(t, x[:i + 1]) for i, fi in enumerate(funcs)]
+        key = (t, x.tolist())
+        if key != last[0]:
+            last[0] = key
+            last[1] = [fi(t, x[:i + 1]) for i, fi in enumerate(funcs)]
+        return last[1]
 
     def updfcn(t, x, u, params):
         fx = f_values(t, x)
@@ -101,5 +107,6 @@ def strict_feedback_plant(f, delta=None, b=1.0, **kwargs):
     kwargs.setdefault('outputs', [f'x{i}' for i in range(1, n + 1)]
                       + [f'f{i}' for i in range(1, n + 1)])
     sys = control.NonlinearIOSystem(updfcn, outfcn, **kwargs)
+    sys.feedthrough = False
     sys.order = n
     return sys

@@ -48,4 +48,6 @@ def reference_signal(yd, dyd, **kwargs):
     kwargs.setdefault('name', 'reference')
     kwargs.setdefault('inputs', 0)
     kwargs.setdefault('outputs', ['yd', 'dyd'])
-    return control.NonlinearIOSystem(None, outfcn, **kwargs)
+    sys = control.NonlinearIOSystem(None, outfcn, **kwargs)
+    sys.feedthrough = False
+    return sys
