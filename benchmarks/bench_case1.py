@@ -94,7 +94,7 @@ def main(argv=None):
             ("blocks, stock interconnect loop", (w_stock,) * 3,
              stock.rhs_evaluations)]
     print(f"Case 1, 161 states, RK45 rtol 1e-3 atol 1e-6, {args.runs} runs")
-    print(f"{"way of simulating":38s} {'median':>8s} {'min':>8s} {'max':>8s}"
+    print(f"{'way of simulating':38s} {'median':>8s} {'min':>8s} {'max':>8s}"
           f" {'RHS evals':>10s} {'us/eval':>8s}")
     for label, (med, lo, hi), nfev in rows:
         print(f"{label:38s} {med:8.3f} {lo:8.3f} {hi:8.3f} {nfev:10d}"
