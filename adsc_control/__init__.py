@@ -14,8 +14,10 @@ from .filters import dsc_filter
 from .reference import reference_signal
 from .design import ADSCDesign, adsc_design, PAPER_CENTERS, PAPER_WIDTH
 from .controller import adsc_controller
-from .closed_loop import adsc_closed_loop, state_vector, simulate
+from .closed_loop import (adsc_closed_loop, state_vector, simulate,
+                          SimulationError)
 from .cases import PaperCase, paper_case
+from .theory import stability_conditions
 from . import figures, metrics
 
 __version__ = "0.1.0"
@@ -24,6 +26,6 @@ __all__ = [
     'FuzzyBasis', 'fuzzy_approximator', 'strict_feedback_plant',
     'actuator_fault', 'dsc_filter', 'reference_signal', 'ADSCDesign',
     'adsc_design', 'PAPER_CENTERS', 'PAPER_WIDTH', 'adsc_controller',
-    'adsc_closed_loop', 'state_vector', 'simulate', 'PaperCase',
-    'paper_case',
+    'adsc_closed_loop', 'state_vector', 'simulate', 'SimulationError', 'PaperCase',
+    'paper_case', 'stability_conditions',
 ]

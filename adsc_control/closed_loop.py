@@ -6,7 +6,7 @@ import numpy as np
 
 import control
 
-from .controller import adsc_controller
+from .controller import BudgetExceeded, adsc_controller
 from .design import ADSCDesign
 from .fast import one_pass_system
 from .filters import dsc_filter
@@ -85,6 +85,12 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
     _require(fault, "fault", inputs=['u'], outputs=['v'])
     _require(reference, "reference", outputs=['yd', 'dyd'])
 
+    steps = design.approximated_steps
+    for what, given, want in (("approximators", approximators, len(steps)),
+                              ("filters", filters, n - 1)):
+        if given is not None and len(given) != want:
+            raise ValueError(f"{what} must hold {want} blocks for this "
+                             f"design (order {n}); got {len(given)}")
     if approximators is None:
         approximators = [
             fuzzy_approximator(design.basis(i), design.Phi[i - 1],
@@ -95,9 +101,16 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
                    for i in range(2, n + 1)]
     if controller is None:
         controller = adsc_controller(design)
-    for k, i in enumerate(design.approximated_steps):
+    for k, i in enumerate(steps):
         _require(approximators[k], f"approximators[{k}]",
+                 inputs=[f'x{j}' for j in range(1, i + 1)] + [f'S{i}'],
                  outputs=[f'f{i}_hat'])
+    for k, filt in enumerate(filters):
+        _require(filt, f"filters[{k}]", inputs=[f'psi{k + 2}d'],
+                 outputs=[f'y{k + 2}d'])
+    _require(controller, "controller", outputs=['u', 'delta_hat', 'alpha']
+             + [f'S{i}' for i in range(1, n + 1)]
+             + [f'psi{i}d' for i in range(2, n + 1)])
     syslist = [reference, plant, fault, *approximators, *filters, controller]
 
     outlist, outputs = [], []
@@ -192,8 +205,31 @@ def _one_pass(sys):
     return _ONE_PASS[sys]
 
 
+class SimulationError(RuntimeError):
+    """A simulation that diverged, failed or ran out of its budget.
+
+    Attributes
+    ----------
+    t : float
+        Time reached when it stopped.
+    response : control.TimeResponseData or None
+        What was computed up to then (the segment that failed).
+    """
+
+    def __init__(self, message, t=None, response=None):
+        super().__init__(message)
+        self.t, self.response = t, response
+
+
+def _largest_state(sys, x):
+    x = np.asarray(x, dtype=float)
+    bad = ~np.isfinite(x)
+    k = int(bad.argmax()) if bad.any() else int(np.abs(x).argmax())
+    return sys.state_labels[k], x[k]
+
+
 def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
-             **kwargs):
+             state_bound=1e12, max_evaluations=1_000_000, **kwargs):
     """Simulate `sys` with `control.input_output_response`, split at jumps.
 
     The right-hand side jumps at each breakpoint (the fault onset t1);
@@ -205,6 +241,14 @@ def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
     blocks once each per call instead of in python-control's fixed-point
     loop: the same numbers (bit for bit in the tests), about 3 times
     sooner. Where the blocks' feedthrough loops, the stock loop is used.
+
+    A run that blows up (a state beyond `state_bound`, a non-finite
+    state, a solver failure) or that needs more than `max_evaluations`
+    right-hand-side evaluations (a loop chattering at a tiny step) stops
+    with a `SimulationError` that says what happened and when; with
+    ``ignore_errors=True`` the partial response is returned instead, with
+    ``success`` False and that message. A response never has ``success``
+    True and non-finite values.
 
     Parameters
     ----------
@@ -218,61 +262,128 @@ def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
         Times of discontinuity (default ``sys.breakpoints`` if present).
     fast : bool, optional
         Use the one-pass evaluation where possible (default True).
+    state_bound : float, optional
+        Largest |state| taken as bounded (default 1e12).
+    max_evaluations : int, optional
+        Budget of right-hand-side evaluations, counted by the controller
+        block (default one million, about two minutes).
     **kwargs
         Forwarded to `control.input_output_response` (for instance
-        `solve_ivp_kwargs`, `solve_ivp_method`, `params`).
+        `solve_ivp_kwargs`, `solve_ivp_method`, `params`,
+        `ignore_errors`).
 
     Returns
     -------
     control.TimeResponseData
+        With ``rhs_evaluations`` where the controller counts them.
 
     Raises
     ------
-    RuntimeError
-        If the solver fails or the state becomes non-finite.
+    SimulationError
+        If the run diverges, the solver fails or the budget is spent.
     """
     if fast and isinstance(sys, control.InterconnectedSystem) \
             and not sys.ninputs:
         sys = _one_pass(sys) or sys
     T = np.asarray(timepts, dtype=float).reshape(-1)
-    if T.size < 2 or np.any(np.diff(T) <= 0):
-        raise ValueError("timepts must be increasing with at least 2 points")
+    if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
+        raise ValueError("timepts must be finite and increasing with at "
+                         "least 2 points")
+    x0 = np.array(initial_state, dtype=float).reshape(-1)
+    if x0.size != sys.nstates:
+        raise ValueError(f"initial_state must have {sys.nstates} entries; "
+                         f"got {x0.size}")
+    if not np.all(np.isfinite(x0)):
+        raise ValueError("initial_state must be finite")
     if breakpoints is None:
         breakpoints = getattr(sys, 'breakpoints', ())
     cuts = [float(b) for b in breakpoints if T[0] < b < T[-1]]
     edges = [T[0], *sorted(cuts), T[-1]]
-    x0 = np.asarray(initial_state, dtype=float)
+    ignore_errors = kwargs.pop('ignore_errors', False)
+    ivp = dict(kwargs.pop('solve_ivp_kwargs', None) or {})
+
+    def blowup(t, x):
+        return state_bound - np.max(np.abs(x))
+    blowup.terminal = True
+    events = ivp.pop('events', None)
+    events = [] if events is None else list(np.atleast_1d(events))
+    ivp['events'] = events + [blowup]
+
     counter = getattr(sys, 'evaluations', None)
     start = counter.count if counter is not None else 0
-    pieces, successes, messages = [], [], []
-    for a, b in zip(edges[:-1], edges[1:]):
-        keep = (T >= a) & (T < b) if b < T[-1] else (T >= a)
-        pts = np.unique(np.concatenate(([a], T[keep], [b])))
-        resp = control.input_output_response(sys, pts, 0, x0, **kwargs)
-        states = resp.states
-        bad = ~np.all(np.isfinite(states), axis=0)
-        if bad.any():
-            raise RuntimeError(
-                f"simulation of '{sys.name}' diverged: the state is not "
-                f"finite from t = {resp.time[bad.argmax()]:.6g} s")
-        x0 = np.array(states[:, -1])
-        successes.append(resp.success)
-        messages.append(resp.message)
-        take = np.isin(resp.time, T[keep])
-        pieces.append((resp.time[take], resp.outputs[:, take],
-                       states[:, take]))
-        last = resp
-    if len(pieces) > 1:
-        last = control.TimeResponseData(
-            np.concatenate([p[0] for p in pieces]),
-            np.concatenate([p[1] for p in pieces], axis=1),
-            np.concatenate([p[2] for p in pieces], axis=1),
-            np.zeros((0, T.size)), issiso=sys.issiso(),
-            output_labels=sys.output_labels, state_labels=sys.state_labels,
-            input_labels=sys.input_labels, sysname=sys.name,
-            title=f"Input/output response for {sys.name}",
-            params=kwargs.get('params'), success=all(successes),
-            message="; ".join(m for m in messages if m) or None)
+    pieces, messages, failure = [], [], None
+    try:
+        if counter is not None:
+            counter.limit = start + max_evaluations
+        for a, b in zip(edges[:-1], edges[1:]):
+            keep = (T >= a) & (T < b) if b < T[-1] else (T >= a)
+            pts = np.unique(np.concatenate(([a], T[keep], [b])))
+            try:
+                resp = control.input_output_response(
+                    sys, pts, 0, x0, ignore_errors=True,
+                    solve_ivp_kwargs=ivp, **kwargs)
+            except BudgetExceeded:
+                failure = (f"simulation of '{sys.name}' stopped at t = "
+                           f"{counter.t:.6g} s of {T[-1]:g} s: it needed more "
+                           f"than {max_evaluations} right-hand-side "
+                           f"evaluations (the loop is probably chattering at "
+                           f"a tiny step)", counter.t, None)
+                break
+            failure = _check(sys, resp, b, state_bound, counter)
+            take = np.isin(resp.time, T[keep])
+            pieces.append((resp.time[take], resp.outputs[:, take],
+                           resp.states[:, take]))
+            messages.append(resp.message)
+            if failure is not None:
+                break
+            x0 = np.array(resp.states[:, -1])
+    finally:
+        if counter is not None:
+            counter.limit = None
+    if failure is not None and not ignore_errors:
+        raise SimulationError(*failure)
+    if not pieces:
+        pieces.append((T[:0], np.zeros((sys.noutputs, 0)),
+                       np.zeros((sys.nstates, 0))))
+    out = control.TimeResponseData(
+        np.concatenate([p[0] for p in pieces]),
+        np.concatenate([p[1] for p in pieces], axis=1),
+        np.concatenate([p[2] for p in pieces], axis=1),
+        np.zeros((0, sum(p[0].size for p in pieces))), issiso=sys.issiso(),
+        output_labels=sys.output_labels, state_labels=sys.state_labels,
+        input_labels=sys.input_labels, sysname=sys.name,
+        title=f"Input/output response for {sys.name}",
+        params=kwargs.get('params'), success=failure is None,
+        message=failure[0] if failure else
+        ("; ".join(m for m in messages if m) or None))
     if counter is not None:
-        last.rhs_evaluations = counter.count - start
-    return last
+        out.rhs_evaluations = counter.count - start
+    return out
+
+
+def _check(sys, resp, t_end, bound, counter):
+    """None if the segment reached `t_end` finite, else (message, t, resp).
+
+    The response holds the output times reached; the controller's counter,
+    where there is one, knows the last time the solver evaluated.
+    """
+    states = resp.states
+    bad = ~np.all(np.isfinite(states), axis=0)
+    if bad.any():
+        k = int(bad.argmax())
+        label, value = _largest_state(sys, states[:, k])
+        return (f"simulation of '{sys.name}' diverged at t = "
+                f"{resp.time[k]:.6g} s: {label} = {value}", resp.time[k], resp)
+    if not resp.success or resp.time[-1] < t_end:
+        t = float(resp.time[-1]) if resp.time.size else float('nan')
+        if counter is not None and counter.t is not None:
+            t = float(counter.t)
+        label, value = _largest_state(sys, states[:, -1]) if states.size \
+            else ('?', float('nan'))
+        if resp.success:                     # stopped by the bound event
+            what = f"|{label}| passed {bound:g}"
+        else:
+            what = f"{resp.message}; largest state {label} = {value:.4g}"
+        return (f"simulation of '{sys.name}' diverged near t = {t:.6g} s: "
+                f"{what}", t, resp)
+    return None

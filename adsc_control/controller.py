@@ -9,6 +9,10 @@ from .design import ADSCDesign
 __all__ = ['adsc_controller', 'controller_signals', 'EvaluationCounter']
 
 
+class BudgetExceeded(Exception):
+    """Raised by the controller when `EvaluationCounter.limit` is passed."""
+
+
 class EvaluationCounter:
     """Counts calls of a block's update function.
 
@@ -20,6 +24,7 @@ class EvaluationCounter:
     def __init__(self):
         self.count = 0
         self.t = None           # time of the latest call (for progress)
+        self.limit = None       # a count past which the call raises
 
     def __repr__(self):
         return f"EvaluationCounter(count={self.count}, t={self.t})"
@@ -141,6 +146,8 @@ def adsc_controller(design, **kwargs):
     def updfcn(t, x, u, params):
         counter.count += 1
         counter.t = t
+        if counter.limit is not None and counter.count > counter.limit:
+            raise BudgetExceeded(t)
         S, psi, alpha = laws(u)
         return [S[-1] * alpha - pi * x[0]]
 

@@ -50,7 +50,10 @@ class FuzzyBasis:
     """
 
     def __init__(self, centers, width, n_inputs):
-        centers = np.array(centers, dtype=float).reshape(-1)
+        if isinstance(centers, (str, bytes)) or np.ndim(centers) != 1:
+            raise ValueError(f"centers must be a 1-D sequence of membership "
+                             f"centres; got {centers!r}")
+        centers = np.array(centers, dtype=float)
         if centers.size == 0:
             raise ValueError("centers must hold at least one centre; got []")
         if not np.all(np.isfinite(centers)):

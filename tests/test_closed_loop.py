@@ -120,12 +120,12 @@ def test_simulate_splits_at_breakpoints():
 def test_simulate_reports_divergence():
     blowup = control.nlsys(lambda t, x, u, p: [x[0] ** 2], None, inputs=0,
                            states=1, outputs=1, name='blowup')
-    with pytest.raises(RuntimeError, match="solve_ivp failed|diverged"):
+    with pytest.raises(ac.SimulationError, match="diverged"):
         simulate(blowup, np.linspace(0, 2, 21), [1.0])
 
 
 def test_simulate_rejects_bad_timepts():
-    with pytest.raises(ValueError, match="timepts must be increasing"):
+    with pytest.raises(ValueError, match="timepts must be finite and increasing"):
         simulate(jump_system(1.0), [0.0, 0.0, 1.0], [0.0])
 
 
