@@ -18,7 +18,7 @@ from .closed_loop import (adsc_closed_loop, state_vector, simulate,
                           SimulationError)
 from .cases import PaperCase, paper_case
 from .theory import stability_conditions
-from . import figures, metrics
+from . import faults, figures, metrics, plants
 
 __version__ = "0.1.0"
 

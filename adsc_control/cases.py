@@ -9,7 +9,8 @@ from ._validate import positive_float, sequence, finite_float
 from .closed_loop import adsc_closed_loop, simulate, state_vector
 from .design import ADSCDesign, adsc_design
 from .fault import actuator_fault
-from .plant import strict_feedback_plant
+from .plants import (SHIP_GAIN, case1_plant, manipulator_plant,
+                     ship_plant)
 from .reference import reference_signal
 
 __all__ = ['PaperCase', 'paper_case', 'OVERRIDES']
@@ -85,24 +86,6 @@ class PaperCase:
 
 # -- Case 1: the third-order system (61) -------------------------------------
 
-def _case1_f1(t, x):
-    return 2.0 * x[0] ** 2 * math.sin(x[0])
-
-
-def _case1_f2(t, x):
-    x1, x2 = x
-    return x1 ** 2 + x1 * x2 + x2 * math.cos(x1)
-
-
-def _case1_f3(t, x):
-    x1, x2, x3 = x
-    return x1 * x3 + x2 ** 2 + x3 * math.sin(x2)
-
-
-def _case1_delta(t, x):
-    return 0.1 * math.sin(t)
-
-
 def _paper_rho(t):
     return 0.5 + 0.45 * math.sin(t)
 
@@ -121,23 +104,12 @@ _CASE1 = dict(
 
 
 def _case1_blocks():
-    plant = strict_feedback_plant([_case1_f1, _case1_f2, _case1_f3],
-                                  delta=_case1_delta)
+    plant = case1_plant()
     reference = reference_signal(math.sin, math.cos)
     return plant, reference
 
 
 # -- Case 2: one-link manipulator with a brush DC motor (64) -----------------
-
-def _case2_f2(t, x):
-    # 4 sin t depends on t, not on x̄_2: no approximator of x̄_2 can learn
-    # it, so it acts on step 2 as a bounded disturbance.
-    return -2.2 * math.sin(x[0]) - x[1] + 4.0 * math.sin(t)
-
-
-def _case2_f3(t, x):
-    return -5.0 * x[1] - 0.5 * x[2]
-
 
 def _case2_yd(t):
     return math.sin(t) * (1.0 - math.exp(-0.1 * t * t))
@@ -159,23 +131,12 @@ _CASE2 = dict(
 
 
 def _case2_blocks():
-    plant = strict_feedback_plant([None, _case2_f2, _case2_f3])
+    plant = manipulator_plant()
     reference = reference_signal(_case2_yd, _case2_dyd)
     return plant, reference
 
 
 # -- Case 3: ship autopilot (65) ---------------------------------------------
-
-SHIP_K = 9.5e-7          #: ship gain K_ns of (65)
-SHIP_OMEGA = 1.25        #: natural frequency ω_n of (65), rad/s
-SHIP_ZETA = 0.8          #: damping ratio ζ of (65)
-#: rudder-to-yaw-acceleration gain K ω_n² of (65), the b of the plant
-SHIP_GAIN = SHIP_K * SHIP_OMEGA ** 2
-
-
-def _case3_f2(t, x):
-    return -2.0 * SHIP_ZETA * SHIP_OMEGA * x[1] - SHIP_OMEGA ** 2 * x[0]
-
 
 def _case3_yd(t):
     return 10.0 * math.sin(t)
@@ -196,13 +157,14 @@ _CASE3 = dict(
 
 
 def _case3_blocks():
-    plant = strict_feedback_plant([None, _case3_f2], b=SHIP_GAIN)
+    plant = ship_plant()
     reference = reference_signal(_case3_yd, _case3_dyd)
     return plant, reference
 
 
 _CASES = {1: (_CASE1, _case1_blocks), 2: (_CASE2, _case2_blocks),
           3: (_CASE3, _case3_blocks)}
+
 
 def paper_case(number, **overrides):
     """Build a simulation case of Section 5 with the paper's parameters.

@@ -282,6 +282,7 @@ def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
     SimulationError
         If the run diverges, the solver fails or the budget is spent.
     """
+    source = sys
     if fast and isinstance(sys, control.InterconnectedSystem) \
             and not sys.ninputs:
         sys = _one_pass(sys) or sys
@@ -318,6 +319,7 @@ def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
         for a, b in zip(edges[:-1], edges[1:]):
             keep = (T >= a) & (T < b) if b < T[-1] else (T >= a)
             pts = np.unique(np.concatenate(([a], T[keep], [b])))
+            x0 = _apply_resets(source, a, x0, kwargs.get('params'))
             try:
                 resp = control.input_output_response(
                     sys, pts, 0, x0, ignore_errors=True,
@@ -359,6 +361,32 @@ def simulate(sys, timepts, initial_state, breakpoints=None, fast=True,
     if counter is not None:
         out.rhs_evaluations = counter.count - start
     return out
+
+
+def _apply_resets(sys, t, x0, params):
+    """Set the states that blocks reset at time t (e.g. a lock's hold).
+
+    A block lists ``resets = ((t_k, fn), ...)``; at t_k its state becomes
+    ``fn(t_k, x_block, u_block)``, u_block being its input there.
+    """
+    blocks = getattr(sys, 'syslist', None)
+    if not blocks or not any(r_t == t for b in blocks
+                             for r_t, _ in getattr(b, 'resets', ())):
+        return x0
+    evaluator = _one_pass(sys)
+    if evaluator is None:
+        raise ValueError(f"'{sys.name}' has a block that resets its state "
+                         f"at t = {t:g}, which needs the one-pass "
+                         f"evaluation, but its blocks' feedthrough loops")
+    inputs = evaluator.subsystem_inputs(t, x0, params)
+    x0 = np.array(x0, dtype=float)
+    for k, block in enumerate(blocks):
+        for r_t, fn in getattr(block, 'resets', ()):
+            if r_t == t:
+                s = slice(sys.state_offset[k],
+                          sys.state_offset[k] + block.nstates)
+                x0[s] = fn(t, x0[s], inputs[k])
+    return x0
 
 
 def _check(sys, resp, t_end, bound, counter):

@@ -209,6 +209,12 @@ def one_pass_system(sys, name=None):
         updfcn, outfcn, inputs=0, outputs=list(sys.output_labels),
         states=list(sys.state_labels), params=dict(sys.params),
         name=name or sys.name)
+    def subsystem_inputs(t, x, params=None):
+        """Each subsystem's input vector at (t, x), in `syslist` order."""
+        return static_io(t, np.array(x, dtype=float), params)[1]
+
+    fused.subsystem_inputs = subsystem_inputs
+    fused.source = sys
     for attr in ('breakpoints', 'evaluations', 'design'):
         if hasattr(sys, attr):
             setattr(fused, attr, getattr(sys, attr))

@@ -11,7 +11,7 @@ NOTEBOOKS = sorted((pathlib.Path(__file__).parent.parent / "notebooks")
 def test_all_notebooks_found():
     names = [nb.name for nb in NOTEBOOKS]
     for expected in ["01_case1.ipynb", "02_case2.ipynb", "03_case3.ipynb",
-                     "04_swap_blocks.ipynb"]:
+                     "04_swap_blocks.ipynb", "05_fault_gallery.ipynb"]:
         assert expected in names
 
 
