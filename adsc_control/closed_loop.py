@@ -32,13 +32,16 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
                      filters=None, controller=None, name='adsc'):
     """Wire the blocks of Section 3 into one closed loop.
 
-    The blocks are connected by signal name (``x1``, ``S1``, ``y2d``,
-    ``f1_hat``, ``u``, ``v``, ...)::
+    Every input is fed by the output of the same name::
 
-        reference ─ yd, dyd ─────────────────────────┐
-        plant ─ x1..xn ─┬─ approximators ─ fi_hat ─ controller ─ u ─ fault ─ v ─ plant
-                        │        ▲ Si                │  ▲ y2d..ynd
-                        └────────┴───────────────────┤  filters ◄ psi2d..psind
+        reference      yd, dyd        -> controller
+        plant          x1..xn         -> approximators, controller
+        approximators  fi_hat         -> controller
+        controller     Si             -> approximator i
+                       psiid          -> filter i
+                       u              -> fault
+        filters        yid            -> controller
+        fault          v              -> plant
 
     The longest chain of direct feedthrough is approximator → controller
     → fault, so python-control's static-I/O loop settles in 5 passes.

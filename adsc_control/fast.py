@@ -144,14 +144,15 @@ def one_pass_system(sys, name=None):
     out_feed = _gather(omap)
     n_in = cmap.shape[0]
 
-    def call(fcn, method, block):
+    def call(fcn, method):
+        # a NonlinearIOSystem's own callback, or (a linear block) its
+        # public dynamics/output method
         if fcn is not None:
             return fcn
         return lambda t, x, u, params: method(t, x, u, params)
 
-    outfcns = [call(getattr(b, 'outfcn', None), b.output, b) for b in blocks]
-    updfcns = [call(getattr(b, 'updfcn', None), b.dynamics, b)
-               for b in blocks]
+    outfcns = [call(getattr(b, 'outfcn', None), b.output) for b in blocks]
+    updfcns = [call(getattr(b, 'updfcn', None), b.dynamics) for b in blocks]
     dynamic = [k for k in range(nb) if blocks[k].nstates]
     cache = {'key': None, 'params': None}
 
