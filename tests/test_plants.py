@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 import control
-import adsc_control as ac
 from adsc_control import plants
 
 
