@@ -155,6 +155,9 @@ def one_pass_system(sys, name=None):
     updfcns = [call(getattr(b, 'updfcn', None), b.dynamics) for b in blocks]
     dynamic = [k for k in range(nb) if blocks[k].nstates]
     cache = {'key': None, 'params': None}
+    # no reference to `sys` itself: simulate caches this system in a
+    # WeakKeyDictionary keyed by `sys`, which a reference would keep alive
+    loop_params = dict(sys.params)
 
     def block_params(params):
         # python-control's precedence: block < interconnect < call
@@ -162,7 +165,7 @@ def one_pass_system(sys, name=None):
             merged = []
             for b in blocks:
                 local = dict(b.params)
-                local.update(sys.params)
+                local.update(loop_params)
                 if params:
                     local.update(params)
                 merged.append(local)
@@ -210,12 +213,12 @@ def one_pass_system(sys, name=None):
         updfcn, outfcn, inputs=0, outputs=list(sys.output_labels),
         states=list(sys.state_labels), params=dict(sys.params),
         name=name or sys.name)
+
     def subsystem_inputs(t, x, params=None):
         """Each subsystem's input vector at (t, x), in `syslist` order."""
         return static_io(t, np.array(x, dtype=float), params)[1]
 
     fused.subsystem_inputs = subsystem_inputs
-    fused.source = sys
     for attr in ('breakpoints', 'evaluations', 'design'):
         if hasattr(sys, attr):
             setattr(fused, attr, getattr(sys, attr))

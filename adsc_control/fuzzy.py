@@ -119,6 +119,8 @@ class _Grid:
     def shared(cls, centers, width):
         key = (tuple(centers), width)
         if key not in cls._shared:
+            if len(cls._shared) >= 16:      # a sweep over widths: forget
+                cls._shared.clear()         # (bases keep their own grid)
             cls._shared[key] = cls(*key)
         return cls._shared[key]
 

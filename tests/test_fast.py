@@ -108,3 +108,16 @@ def test_one_pass_rejects_bad_systems():
     with pytest.raises(ValueError, match="no external inputs"):
         one_pass_system(control.interconnect([gain], inplist=['a'],
                                              outlist=['b']))
+
+
+def test_cached_one_pass_system_does_not_keep_the_loop_alive():
+    import gc
+    import weakref
+    from adsc_control import closed_loop
+    case = ac.paper_case(1, t_final=0.2)
+    case.simulate()
+    ref = weakref.ref(case.closed_loop)
+    assert ref() in closed_loop._ONE_PASS
+    del case
+    gc.collect()
+    assert ref() is None
