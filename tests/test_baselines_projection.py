@@ -66,19 +66,27 @@ BOUND_ACTIVE = {'paper', 'float_fault', 'lock_in_place', 'rate_limit',
 
 @pytest.mark.parametrize("name", sorted(FAULTS))
 def test_projection_keeps_delta_in_its_bounds_under_every_fault(name, case1):
+    # The exact flow never leaves [lo, hi] (the projected field points
+    # inward beyond the boundary), so the state's excursion is the
+    # solver's local error: assert at a tolerance where that is small,
+    # against a bound derived from the tolerance (measured: at most 9x
+    # atol + rtol * hi with scipy 1.17), not against one release's steps.
     lo, hi = 0.01, 5.0
+    rtol, atol = 1e-6, 1e-8
     contender = bl.projection_contender(case1.design, delta_min=lo,
                                         delta_max=hi, theta_max=20.0)
     res = bl.compare_case(case1, [contender], fault=FAULTS[name](),
-                          t_final=7.0, step=0.02, max_evaluations=12_000,
-                          windows=[(0.0, 7.0)])
+                          t_final=7.0, step=0.02, max_evaluations=30_000,
+                          windows=[(0.0, 7.0)],
+                          solve_ivp_kwargs=dict(rtol=rtol, atol=atol))
     resp = res.responses[contender.name]
     dh = resp.outputs[resp.output_labels.index('delta_hat')]
-    assert resp.time[-1] > 1.0
+    assert resp.time[-1] > 5.0
     assert dh.min() >= lo and dh.max() <= hi
     state = resp.states[resp.state_labels.index('delta_hat')]
-    assert state.min() >= lo - 0.01 * (hi - lo)       # within solver error
-    assert state.max() <= hi + 0.01 * (hi - lo)       # (measured <= 0.7%)
+    slack = 100 * (atol + rtol * hi)
+    assert state.min() >= lo - slack
+    assert state.max() <= hi + slack
     if name in BOUND_ACTIVE:            # these drive δ̂ to its bound
         assert dh.max() >= 0.99 * hi
     theta = resp.states[[k for k, s in enumerate(resp.state_labels)
