@@ -19,7 +19,8 @@ from .design import (ADSCDesign, adsc_design, default_design, PAPER_CENTERS,
                      PAPER_WIDTH, PARAMETERS)
 from .controller import adsc_controller
 from .closed_loop import adsc_closed_loop, state_vector
-from .simulation import simulate, SimulationError, SimulationResponse
+from .simulation import (simulate, SimulationError, SimulationResponse,
+                         check_param_keys, param_keys)
 from .cases import PaperCase, paper_case
 from .sweeps import sweep, grid, random_faults, ClosedLoop, SerialExecutor
 from .theory import stability_conditions
@@ -44,7 +45,8 @@ __all__ = [
     'actuator_fault', 'dsc_filter', 'reference_signal', 'ADSCDesign',
     'adsc_design', 'default_design', 'PAPER_CENTERS', 'PAPER_WIDTH',
     'PARAMETERS', 'adsc_controller', 'adsc_closed_loop', 'state_vector',
-    'simulate', 'SimulationError', 'SimulationResponse', 'PaperCase',
+    'simulate', 'SimulationError', 'SimulationResponse', 'check_param_keys',
+    'param_keys', 'PaperCase',
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
     'random_faults', 'ClosedLoop', 'SerialExecutor',
 ]

@@ -8,6 +8,7 @@ budget around the right-hand side it integrates, and turns every way a run
 can go wrong into a `SimulationError` that says what and when.
 """
 
+import difflib
 import math
 import numbers
 import warnings
@@ -21,8 +22,8 @@ from .blocks import Block
 from .engines.diagram import flatten, leaves
 from .engines.python import BudgetExceeded, Counter, one_pass_system
 
-__all__ = ['simulate', 'event_times', 'SimulationError', 'SimulationResponse',
-           'ENGINES']
+__all__ = ['simulate', 'event_times', 'check_param_keys', 'param_keys', 'SimulationError',
+           'SimulationResponse', 'ENGINES']
 
 #: The engines `simulate` knows.
 ENGINES = ('python', 'numba')
@@ -164,6 +165,53 @@ def _check_options(state_bound, max_evaluations, engine):
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {list(ENGINES)}; got "
                          f"{engine!r}")
+
+
+def param_keys(sys):
+    """Every parameter key the blocks of `sys` read (a sorted tuple)."""
+    keys = set(sys.params)
+    for leaf, _ in leaves(sys):
+        keys.update(leaf.params)
+    return tuple(sorted(keys))
+
+
+def check_param_keys(sys, params, what="params"):
+    """Raise ValueError if `params` has a key no block of `sys` reads.
+
+    python-control passes unknown keys through silently, so a misspelt
+    ``'tau_3'`` would run the default loop; here it is an error naming
+    the key, the closest valid keys and where the full list is.
+
+    Examples
+    --------
+    >>> from adsc_control import paper_case
+    >>> check_param_keys(paper_case(1).closed_loop, {'tau_3': 0.05})
+    Traceback (most recent call last):
+    ...
+    ValueError: params has unknown key 'tau_3' (closest: 'tau3', 'tau2'); ...
+    """
+    if not params:
+        return
+    if not isinstance(params, dict):
+        raise TypeError(f"{what} must be a dict; got {params!r}")
+    valid = param_keys(sys)
+    unknown = [k for k in params if k not in valid]
+    if not unknown:
+        return
+    parts = []
+    for key in unknown:
+        lower = {v.lower(): v for v in valid}
+        close = [lower[c] for c in difflib.get_close_matches(
+            str(key).lower(), list(lower), n=3, cutoff=0.5)]
+        hint = (" (closest: " + ", ".join(repr(c) for c in close) + ")"
+                if close else "")
+        parts.append(f"{key!r}{hint}")
+    plural = "s" if len(unknown) > 1 else ""
+    raise ValueError(
+        f"{what} has unknown key{plural} {'; '.join(parts)}; no block of "
+        f"'{sys.name}' reads {'them' if plural else 'it'}. The keys of this "
+        f"system are listed by adsc_control.param_keys(sys), "
+        f"the paper's names in adsc_control.PARAMETERS")
 
 
 # -- events and resets, collected through nested interconnections -----------
@@ -427,6 +475,7 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
         raise ValueError("initial_state must be finite")
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params must be a dict; got {params!r}")
+    check_param_keys(sys, params)
     extra = _real_array("breakpoints", breakpoints)
     if not np.all(np.isfinite(extra)):
         raise ValueError(f"breakpoints must be finite; got {extra.tolist()}")
