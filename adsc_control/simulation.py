@@ -12,8 +12,6 @@ import difflib
 import math
 import numbers
 import warnings
-from typing import NamedTuple
-
 import numpy as np
 
 import control
@@ -21,45 +19,14 @@ import control
 from .blocks import Block
 from .engines.diagram import flatten, leaves
 from .engines.python import BudgetExceeded, Counter, one_pass_system
+from .engines.segment import (STALL_WINDOW as _STALL_WINDOW, BlockFailure,
+                              Segment, stalled)
 
 __all__ = ['simulate', 'event_times', 'check_param_keys', 'param_keys', 'SimulationError',
            'SimulationResponse', 'ENGINES']
 
 #: The engines `simulate` knows.
 ENGINES = ('python', 'numba')
-
-# evaluations over which progress is measured to detect a stalled run,
-# and the mean step (six evaluations per RK45 step), as a fraction of the
-# run, below which the step size has collapsed
-_STALL_WINDOW = 10_000
-_COLLAPSED = 1e-5
-
-
-class Segment(NamedTuple):
-    """What an engine's `run` returns for one segment."""
-
-    filled: int             #: rows of the segment's output times written
-    x_end: np.ndarray       #: the state at `t_end`
-    t_end: float            #: the time reached
-    success: bool           #: the solver reached its end or a stop event
-    message: object         #: the solver's message
-    stop: object            #: None, or ('bound'|'budget'|'stall'|'event', t)
-
-
-def stalled(rate, t, t_start, t_final, left):
-    """Whether a run's step size has collapsed beyond hope.
-
-    `rate` is the simulated time per right-hand-side evaluation over the
-    last `_STALL_WINDOW` evaluations, `t` the time reached, `t_start` and
-    `t_final` the span and `left` the evaluations left. Stalled: the mean
-    step (six evaluations per step) is below `_COLLAPSED` of the span and,
-    at this pace, finishing would need more than twice the evaluations
-    left. Both engines apply this rule.
-    """
-    collapsed = 6 * rate < _COLLAPSED * (t_final - t_start)
-    return left > _STALL_WINDOW and collapsed and (
-        rate <= 0 or (t_final - t) / rate > 2 * left)
-
 
 class SimulationError(RuntimeError):
     """A simulation that diverged, failed or ran out of its budget.

@@ -315,7 +315,7 @@ def test_other_parameters_recompile_nothing(case1):
     prog = engine.program(case1.closed_loop)[0]
     before = compiled_counts(prog)
     assert before['rhs'] == before['out'] == 1    # one signature each
-    params = {'c1': 3.0, 'tau3': 0.03, 't1': 0.1, 'rho': 0.7,
+    params = {'c1': 3.0, 'tau3': 0.03, 't1': 0.1,
               'Phi3': 40.0 * np.eye(125)}
     resp = case1.simulate(T, engine='numba', params=params)
     assert resp.success

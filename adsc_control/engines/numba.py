@@ -46,6 +46,7 @@ from .cache import cache_dir
 from .codegen import NumbaCompileError
 from .compiler import pack, program
 from .diagram import flatten
+from .segment import STALL_WINDOW as _STALL_WINDOW, Segment, stalled
 
 __all__ = ['NumbaEngine', 'NumbaCompileError', 'cache_dir', 'program',
            'IVP_OPTIONS']
@@ -156,7 +157,6 @@ class NumbaEngine:
         """Integrate from `t0` to `t1`, writing the outputs and states at
         `tout` straight into the rows of `Y` and `X` (no copy); return a
         `Segment`, as the python engine does."""
-        from ..simulation import _STALL_WINDOW, Segment, stalled
         counter = self.counter
         tout = np.ascontiguousarray(tout, dtype=float)
         t0, t1 = float(t0), float(t1)
