@@ -232,6 +232,12 @@ class Block(control.NonlinearIOSystem):
 
     def __init__(self, updfcn, outfcn, *, feedthrough=True, breakpoints=(),
                  resets=(), validate=None, kernel=None, **kwargs):
+        dt = kwargs.get('dt', 0)
+        if isinstance(dt, bool) or not isinstance(dt, numbers.Real) \
+                or dt != 0:
+            raise ValueError(f"dt must be 0: the blocks of adsc_control are "
+                             f"continuous-time (their update function is a "
+                             f"derivative, not a map); got dt={dt!r}")
         self._spec = (updfcn, outfcn, dict(kwargs))
         # module-level stand-ins for python-control's lambdas: picklable
         if updfcn is None and not kwargs.get('states'):

@@ -15,7 +15,7 @@ from .plants import (SHIP_GAIN, case1_plant, manipulator_plant,
 from .reference import reference_signal
 from .simulation import simulate
 
-__all__ = ['PaperCase', 'paper_case', 'OVERRIDES']
+__all__ = ['PaperCase', 'paper_case', 'OVERRIDES', 'TOLERANCES']
 
 #: Names `paper_case` accepts as overrides (the paper's symbols).
 OVERRIDES = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
@@ -74,29 +74,56 @@ class PaperCase:
                              f"step")
         return np.linspace(0.0, self.t_final, count + 1)
 
-    def simulate(self, timepts=None, **kwargs):
+    def simulate(self, timepts=None, *, tolerance='converged', **kwargs):
         """Simulate the case; see `adsc_control.simulate`.
 
         Parameters
         ----------
         timepts : array_like, optional
             Output times (default every 0.01 s up to `t_final`).
+        tolerance : {'converged', 'scipy'}, optional
+            ``'converged'`` (the default): rtol 1e-8, atol 1e-11
+            (`TOLERANCES`), at which every figure of merit of the three
+            cases, taken with the solver's accepted steps, is within 1 %
+            (or 1e-4) of its value at rtol 1e-10 whatever the output
+            times (see `adsc_control.convergence`; at rtol 1e-6 the
+            narrow dip of Case 2's δ̂ at t = 4 ms is missed by 6 %). ``'scipy'``: solve_ivp's own
+            defaults (rtol 1e-3, atol 1e-6), the look of a default run,
+            whose figures are *not* converged (Case 1's δ̂ dips to -0.19
+            there, to -0.026 converged). ``rtol``/``atol`` given in
+            ``solve_ivp_kwargs`` take precedence.
         **kwargs
             Passed to `adsc_control.simulate`: ``params`` (a run with
             other parameter values, e.g. ``{'tau3': 0.05, 't1': 8.0}``),
             ``engine``, ``solve_ivp_kwargs``, ``ignore_errors``, ...
+            ``record_steps`` defaults to True here, so that
+            `adsc_control.metrics.case_metrics` does not depend on the
+            output times.
 
         Returns
         -------
         SimulationResponse
         """
+        if tolerance not in TOLERANCES:
+            raise ValueError(f"tolerance must be one of {list(TOLERANCES)}; "
+                             f"got {tolerance!r}")
         if timepts is None:
             timepts = self.timepts()
+        ivp = dict(TOLERANCES[tolerance])
+        ivp.update(kwargs.pop('solve_ivp_kwargs', None) or {})
+        kwargs.setdefault('record_steps', True)
         return simulate(self.closed_loop, timepts, self.initial_state,
-                        **kwargs)
+                        solve_ivp_kwargs=ivp, **kwargs)
 
 
-#: Most time points a case produces (about 80 MB of outputs for Case 1).
+#: Solver tolerances of `PaperCase.simulate` by name: ``'converged'``
+#: (figures of merit within 1 % of rtol 1e-10) and ``'scipy'``
+#: (solve_ivp's defaults, not converged).
+TOLERANCES = {'converged': {'rtol': 1e-8, 'atol': 1e-11}, 'scipy': {}}
+
+
+#: Most time points a case produces (`simulate` also refuses a run whose
+#: arrays would not fit: see `adsc_control.simulation.MAX_RESULT_BYTES`).
 _MAX_POINTS = 10_000_000
 
 

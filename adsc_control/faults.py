@@ -155,10 +155,19 @@ def _paper_pack(params, *, at_rho, at_f0):
             params['f0'] if at_f0 < 0 else 0.0, at_rho, at_f0]
 
 
+def _check_rho(rho, stacklevel):
+    """ρ as a positive float; a warning when it exceeds 1."""
+    rho = positive_float("rho", rho)
+    if rho > 1:
+        warnings.warn(f"rho = {rho} > 1: the paper assumes 0 < rho <= 1",
+                      stacklevel=stacklevel + 1)
+    return rho
+
+
 def _paper_validate(params, *, constant_rho, constant_f0):
     nonnegative_float("t1", params['t1'])
     if constant_rho:
-        positive_float("rho", params['rho'])
+        _check_rho(params['rho'], stacklevel=4)
     if constant_f0:
         finite_float("f0", params['f0'])
 
@@ -214,11 +223,7 @@ def actuator_fault(rho=1.0, f0=0.0, t1=0.0, **kwargs):
     t1 = nonnegative_float("t1", t1)
     defaults = {'t1': t1}
     if not callable(rho):
-        rho = positive_float("rho", rho)
-        if rho > 1:
-            warnings.warn(f"rho = {rho} > 1: the paper assumes 0 < rho <= 1",
-                          stacklevel=2)
-        defaults['rho'] = rho
+        defaults['rho'] = rho = _check_rho(rho, stacklevel=2)
     if not callable(f0):
         defaults['f0'] = finite_float("f0", f0)
     rho_t = time_function("rho", rho, trial_time=t1) if callable(rho) \

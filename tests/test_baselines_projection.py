@@ -65,6 +65,7 @@ BOUND_ACTIVE = {'paper', 'float_fault', 'lock_in_place', 'rate_limit',
 
 
 @pytest.mark.parametrize("name", sorted(FAULTS))
+@pytest.mark.drift
 def test_projection_keeps_delta_in_its_bounds_under_every_fault(name, case1):
     # The exact flow never leaves [lo, hi] (the projected field points
     # inward beyond the boundary), so the state's excursion is the

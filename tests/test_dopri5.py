@@ -21,7 +21,8 @@ from numba import njit  # noqa: E402
 from adsc_control.engines import dopri5  # noqa: E402
 from adsc_control.engines.dopri5 import (  # noqa: E402
     BUDGET, NONFINITE, OUT_SIG, RHS_SIG, STATE_BOUND, STEP_TOO_SMALL,
-    SUCCESS, integrate, solve)
+    EVALUATIONS, PROGRESS, ROWS, SUCCESS, T_ACCEPTED, integrate,
+    integrate_compiled, solve)
 
 JIT = dict(cache=True, error_model='numpy')
 
@@ -303,6 +304,60 @@ def test_rows_past_the_stop_are_untouched():
     assert x_end[0] > 1e12 and t < 1.0
 
 
+@njit(RHS_SIG, boundscheck=True, **JIT)
+def growth_then_oob(t, x, p, dx):
+    """x' = x, reading past x once x > p[0] (as a user's bug would)."""
+    dx[0] = x[0]
+    if x[0] > p[0]:
+        dx[0] = x[50]
+
+
+@njit(RHS_SIG, **JIT)
+def growth(t, x, p, dx):
+    dx[0] = x[0]
+
+
+def run_with_progress(rhs, tout, max_step=np.inf):
+    xs = np.full((tout.size, 1), -7.0)
+    ys = np.full((tout.size, 2), -7.0)
+    progress = np.full(PROGRESS, -1.0)
+    args = (rhs, sum_and_time, 0.0, float(tout[-1]), np.array([1.0]),
+            np.array([1.2]), tout, 1e-6, np.array([1e-9]), max_step, 0.0,
+            0.0, 1e12, 10**6, xs, ys, np.empty(1), progress)
+    return args, xs, ys, progress
+
+
+def test_progress_of_a_finished_run():
+    tout = np.linspace(0.0, 1.0, 11)
+    args, xs, ys, progress = run_with_progress(growth, tout)
+    status, nfev, k, t, h = integrate(*args)
+    assert status == SUCCESS and k == 11
+    assert progress[ROWS] == k and progress[T_ACCEPTED] == t == 1.0
+    assert progress[EVALUATIONS] == nfev
+
+
+def test_progress_when_the_right_hand_side_raises():
+    """An error in rhs: the rows up to the last accepted step are written
+    (the same as a run that does not raise), the rest untouched, and the
+    progress array says how many and when."""
+    tout = np.linspace(0.0, 1.0, 51)
+    args, xs, ys, progress = run_with_progress(growth_then_oob, tout, 0.01)
+    with pytest.raises(IndexError, match="out of bounds"):
+        integrate(*args)
+    rows, t_ok = int(progress[ROWS]), progress[T_ACCEPTED]
+    # x = e^t passes 1.2 at ln 1.2; the step that raised began at t_ok,
+    # no more than two steps (of at most 0.01) before
+    assert np.log(1.2) - 0.02 < t_ok <= np.log(1.2) + 1e-6
+    assert rows == np.count_nonzero(tout <= t_ok) and rows > 1
+    ref_args, ref_xs, ref_ys, _ = run_with_progress(growth, tout, 0.01)
+    integrate(*ref_args)
+    np.testing.assert_array_equal(xs[:rows], ref_xs[:rows])
+    np.testing.assert_array_equal(ys[:rows], ref_ys[:rows])
+    assert np.all(xs[rows:] == -7.0) and np.all(ys[rows:] == -7.0)
+    # two calls to start, then six per step
+    assert progress[EVALUATIONS] > 2 and (progress[EVALUATIONS] - 2) % 6 == 0
+
+
 # --------------------------------------------------------- compiled once
 def test_compiled_once_for_all_right_hand_sides():
     """A new rhs reuses the compiled solver: no signature, no delay."""
@@ -316,14 +371,14 @@ def test_compiled_once_for_all_right_hand_sides():
         dx[0] = -p[0] * x[1]
         dx[1] = p[0] * x[0]
 
-    assert len(integrate.signatures) == 1
+    assert len(integrate_compiled.signatures) == 1
     start = time.perf_counter()
     a = solve(growth, None, 0.0, 1.0, [1.0], [0.5], [1.0], 0, rtol=1e-10,
               atol=1e-12)
     b = solve(rotation, None, 0.0, np.pi, [1.0, 0.0], [1.0], [np.pi], 0,
               rtol=1e-10, atol=1e-12)
     elapsed = time.perf_counter() - start
-    assert len(integrate.signatures) == 1
+    assert len(integrate_compiled.signatures) == 1
     assert elapsed < 0.5                  # compiling integrate takes seconds
     assert a.x[0, 0] == pytest.approx(np.exp(0.5), rel=1e-8)
     np.testing.assert_allclose(b.x[0], [-1.0, 0.0], atol=1e-8)
@@ -335,7 +390,7 @@ def test_parameters_change_without_recompiling():
         res = solve(decay, None, 0.0, 1.0, [1.0], [k], tout, 0, rtol=1e-10,
                     atol=1e-12)
         assert res.x[-1, 0] == pytest.approx(np.exp(-k), rel=1e-8)
-    assert len(integrate.signatures) == 1
+    assert len(integrate_compiled.signatures) == 1
 
 
 def test_status_codes_are_distinct_and_documented():

@@ -406,7 +406,8 @@ def test_refuses_other_methods(case1):
 
 def test_solver_options_are_honoured(case1):
     T = np.linspace(0.0, 0.2, 21)
-    coarse = case1.simulate(T, engine='numba')
+    coarse = case1.simulate(T, engine='numba',      # scipy's defaults
+                            solve_ivp_kwargs={'rtol': 1e-3, 'atol': 1e-6})
     capped = case1.simulate(T, engine='numba',
                             solve_ivp_kwargs={'max_step': 1e-3,
                                               'first_step': 1e-4})
@@ -414,3 +415,154 @@ def test_solver_options_are_honoured(case1):
     py = case1.simulate(T, solve_ivp_kwargs={'max_step': 1e-3,
                                              'first_step': 1e-4})
     assert abs(capped.rhs_evaluations - py.rhs_evaluations) <= 2
+
+
+# -- errors in the user's functions ---------------------------------------------
+
+def _solo_update(t, x, u, params):
+    """x1' = x1, x2' = 1; reads past x once x1 > 1.2 (at t = ln 1.2)."""
+    if x[0] > 1.2:
+        return np.array([x[50], 1.0])
+    return np.array([x[0], 1.0])
+
+
+def solo_block(update=_solo_update):
+    return control.nlsys(update, None, inputs=0, states=2, outputs=2,
+                         name='solo')
+
+
+def test_out_of_bounds_in_a_plain_block_raises_block_failure():
+    from adsc_control.engines.segment import BlockFailure
+    solo = solo_block()
+    T = np.linspace(0.0, 1.0, 101)
+    Y = np.full((T.size, 2), -7.0)
+    X = np.full((T.size, 2), -7.0)
+    counter = Counter()
+    eng = engine.NumbaEngine(solo, None, None, counter, {})
+    with pytest.raises(BlockFailure) as info:
+        eng.run(0.0, 1.0, T, np.array([1.0, 0.0]), Y, X, 1e12, 10**6, 1.0)
+    fail = info.value
+    assert isinstance(fail.cause, IndexError)
+    assert (fail.block, fail.where) == ('solo', '_solo_update')
+    # the failing evaluation has x1 > 1.2 at a stage of a step that
+    # begins below it: t near ln 1.2 (steps of about 0.1 at rtol 1e-3)
+    assert math.log(1.2) - 0.2 < fail.t < math.log(1.2) + 0.2
+    assert counter.t == fail.t and counter.count > 0
+    # rows up to the last accepted step (before t) are written, and right
+    k = fail.filled
+    assert 1 < k <= np.count_nonzero(T < fail.t)
+    np.testing.assert_allclose(X[:k, 0], np.exp(T[:k]), rtol=1e-3)
+    np.testing.assert_allclose(X[:k, 1], T[:k], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(Y[:k], X[:k])
+    assert np.all(X[k:] == -7.0) and np.all(Y[k:] == -7.0)
+
+
+def test_out_of_bounds_time_as_the_python_engine():
+    T = np.linspace(0.0, 1.0, 101)
+    errors = []
+    for name in ('numba', 'python'):
+        with pytest.raises(ac.SimulationError) as info:
+            ac.simulate(solo_block(), T, [1.0, 0.0], engine=name)
+        errors.append(info.value)
+    numba_error, python_error = errors
+    assert math.isclose(numba_error.t, python_error.t, rel_tol=1e-9)
+    assert "IndexError" in str(numba_error) and "'solo'" in str(numba_error)
+    assert f"t = {numba_error.t:.6g} s" in str(numba_error)
+
+
+def test_block_failure_keeps_the_rows_through_simulate():
+    T = np.linspace(0.0, 1.0, 101)
+    resp = ac.simulate(solo_block(), T, [1.0, 0.0], engine='numba',
+                       ignore_errors=True)
+    assert not resp.success and 'IndexError' in resp.message
+    k = resp.time.size
+    assert k > 1 and resp.time[-1] < math.log(1.2)
+    np.testing.assert_array_equal(resp.time, T[:k])
+    np.testing.assert_allclose(resp.states[0], np.exp(T[:k]), rtol=1e-3)
+
+
+def _late(t, x):
+    """A plant nonlinearity that reads past x̄_1 after t = 0.05."""
+    return x[3] if t > 0.05 else 0.0
+
+
+def _never(t, x):
+    return x[3] if t > 1e9 else 0.0
+
+
+def late_loop(f1):
+    plant = ac.strict_feedback_plant([f1, None])
+    design = ac.default_design(2, approximate=[False, False])
+    return ac.adsc_closed_loop(plant, ac.actuator_fault(),
+                               ac.reference_signal(0.0, 0.0), design)
+
+
+def test_out_of_bounds_in_a_kernels_user_function():
+    from adsc_control.engines.segment import BlockFailure
+    loop = late_loop(_late)
+    x0 = ac.state_vector(loop, x1=0.5, delta_hat=0.01)
+    T = np.linspace(0.0, 0.2, 41)
+    # the twin that does not fail: same steps up to t = 0.05
+    twin = ac.simulate(late_loop(_never), T, x0, engine='numba')
+    Y = np.full((T.size, loop.noutputs), -7.0)
+    X = np.full((T.size, loop.nstates), -7.0)
+    eng = engine.NumbaEngine(loop, None, None, Counter(), {})
+    with pytest.raises(BlockFailure) as info:
+        eng.run(0.0, 0.2, T, x0, Y, X, 1e12, 10**6, 0.2)
+    fail = info.value
+    assert isinstance(fail.cause, IndexError)
+    assert (fail.block, fail.where) == ('plant', '_late')
+    assert fail.t > 0.05
+    k = fail.filled
+    assert 0 < k <= np.count_nonzero(T <= 0.05)
+    np.testing.assert_allclose(X[:k], twin.states[:, :k].T, rtol=1e-12,
+                               atol=1e-15)
+    np.testing.assert_allclose(Y[:k], twin.outputs[:, :k].T, rtol=1e-12,
+                               atol=1e-15)
+    assert np.all(X[k:] == -7.0)
+    with pytest.raises(ac.SimulationError) as info:
+        ac.simulate(loop, T, x0, engine='python')
+    assert math.isclose(fail.t, info.value.t, rel_tol=1e-9)
+
+
+def test_outfcn_errors_are_named_and_python_calls_unaffected(case1):
+    def reading(t, x, u, params):
+        return [u[7] if t > 0.3 else u[0]]
+
+    gain = control.nlsys(None, reading, inputs=['u'], outputs=['u_act'],
+                         name='actuator')
+    loop = ac.adsc_closed_loop(case1.plant, case1.fault, case1.reference,
+                               case1.design, extra=[gain],
+                               connections=[['fault.u', 'actuator.u_act']])
+    from adsc_control.engines.segment import BlockFailure
+    eng = engine.NumbaEngine(loop, None, None, Counter(), {})
+    x0 = case1_state(loop)
+    T = np.linspace(0.0, 0.5, 51)
+    Y, X = np.empty((51, loop.noutputs)), np.empty((51, loop.nstates))
+    with pytest.raises(BlockFailure) as info:
+        eng.run(0.0, 0.5, T, x0, Y, X, 1e12, 10**6, 0.5)
+    assert (info.value.block, info.value.where) == ('actuator', 'reading')
+    assert info.value.t > 0.3
+    assert info.value.filled <= np.count_nonzero(T <= 0.3)
+    # called from Python, the error is the function's own
+    with pytest.raises(IndexError, match='out of bounds'):
+        eng.output(0.4, x0)
+    assert np.all(np.isfinite(eng.output(0.2, x0)))
+
+
+def test_wrong_length_from_a_callback_is_an_error():
+    solo = solo_block(lambda t, x, u, params: np.array([x[0]]))
+    with pytest.raises(ac.SimulationError, match=r"(?s)'solo'.*ValueError"
+                       r".*updfcn of block 'solo' returned the wrong number"):
+        ac.simulate(solo, [0.0, 0.1], [1.0, 0.0], engine='numba')
+
+
+def test_only_the_users_functions_are_bounds_checked(case1):
+    prog = engine.program(case1.closed_loop)[0]
+    checked = {name: bool(getattr(prog.module, name).targetoptions
+                          .get('boundscheck'))
+               for name in prog.layout.links}
+    roles = {name: link.role for name, link in prog.layout.links.items()}
+    assert {n for n, c in checked.items() if c} == \
+        {n for n, r in roles.items() if r == 'user'}
+    assert 'kernel' in roles.values() and 'user' in roles.values()

@@ -1,6 +1,8 @@
 """simulate: run-time params, events and resets, guards, refusals."""
 
 import math
+import re
+import threading
 import warnings
 
 import numpy as np
@@ -196,8 +198,11 @@ def test_onset_param_moves_the_reset():
 
 def test_exceptions_in_blocks_become_simulation_errors():
     case = ac.paper_case(1, x0=(1e200, 0.5, 0.0), t_final=1.0)
-    with pytest.raises(ac.SimulationError, match="a block raised|diverged"):
+    with pytest.raises(ValueError, match=r"x1 = 1e\+200, beyond "
+                       r"state_bound = 1e\+12"):
         case.simulate()
+    with pytest.raises(ac.SimulationError, match="raised|diverged"):
+        case.simulate(state_bound=math.inf)
     plant = ac.strict_feedback_plant(
         [lambda t, x: math.exp(x[0]), None, None])
     loop = ac.adsc_closed_loop(plant, case.fault, case.reference, case.design)
@@ -244,12 +249,48 @@ def test_a_user_terminal_event_is_not_a_divergence():
 
 
 def test_a_stalled_run_fails_fast_with_the_reason():
-    """Case 1 with tau = 0.05 chatters (Note 6): it must say so early."""
+    """Case 1 with tau = 0.05 chatters (Note 6) at scipy's default
+    tolerance: the step size collapses against the run's own, and it
+    must say so early."""
     case = ac.paper_case(1, tau=0.05)
     with pytest.raises(ac.SimulationError, match="stalled.*step size "
                        "collapsed") as info:
-        case.simulate()
+        case.simulate(tolerance='scipy')
     assert info.value.response.rhs_evaluations < 200_000
+
+
+@pytest.mark.parametrize("engine", ['numba'])
+def test_a_run_that_would_exhaust_its_budget_says_so_early(engine):
+    """At the converged tolerance the same loop needs about 2e6
+    evaluations for 20 s: it stops once a tenth of the run shows that,
+    with the budget it would need, not after spending a million."""
+    case = ac.paper_case(1, tau=0.05)
+    with pytest.raises(ac.SimulationError, match=r"more than 1000000 "
+                       r"right-hand-side evaluations.*needs about "
+                       r"[\d.e+]+: pass max_evaluations=\d+") as info:
+        case.simulate(engine=engine)
+    need = int(re.search(r"max_evaluations=(\d+)", str(info.value))[1])
+    assert need > 2_000_000
+    assert info.value.response.rhs_evaluations < 500_000
+    assert 2.0 <= info.value.t < 10.0
+
+
+@pytest.mark.parametrize("t_final", [2e3, 1e4])
+def test_the_stall_rule_does_not_depend_on_the_horizon(t_final):
+    """A long run at a normal step is not 'stalled' (it stopped at 42 s
+    of 1e4 s with a normal 0.022 s step): it runs, or says that it would
+    exhaust its budget, with the budget it needs."""
+    case = ac.paper_case(1, t_final=t_final)
+    T = np.linspace(0.0, t_final, 2001)
+    try:
+        resp = case.simulate(T, engine='numba', tolerance='scipy',
+                             record_steps=False)
+    except ac.SimulationError as exc:
+        assert "stalled" not in str(exc)
+        assert "pass max_evaluations=" in str(exc)
+        assert exc.t > 0.1 * t_final
+    else:
+        assert resp.success and resp.time[-1] == t_final
 
 
 # -- the response ---------------------------------------------------------------
@@ -301,3 +342,202 @@ def test_the_python_engine_works_without_numba():
                          text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "refused: engine='numba' needs numba" in out.stdout
+
+
+# -- nothing silently wrong -------------------------------------------------
+
+@pytest.mark.parametrize("key, closest", [
+    ('tau_3', 'tau3'), ('C1', 'c1'), ('tau4', 'tau3'), ('eps3', 'eps2'),
+    ('rho', None), ('f0', None)])
+def test_an_unknown_params_key_is_an_error(key, closest):
+    case = short_case()             # its ρ and f0 are functions of time
+    with pytest.raises(ValueError, match=f"unknown key '{key}'") as info:
+        case.simulate(params={key: 0.05})
+    message = str(info.value)
+    assert "adsc_control.PARAMETERS" in message
+    if closest is not None:
+        assert f"'{closest}'" in message.split("closest:")[1]
+    with pytest.raises(ValueError, match=f"unknown key '{key}'"):
+        simulate(case.closed_loop, case.timepts(), case.initial_state,
+                 params={key: 0.05}, engine='numba')
+
+
+def test_params_keys_are_those_of_the_blocks():
+    case = short_case()
+    keys = ac.param_keys(case.closed_loop)
+    assert {'c1', 'tau3', 't1', 'Phi3', 'theta1_0', 'pi'} <= set(keys)
+    assert 'rho' not in keys
+    ac.check_param_keys(case.closed_loop, {k: None for k in keys})
+
+
+@pytest.mark.parametrize("engine", ['python'])
+def test_a_block_error_keeps_the_rows_computed(engine):
+    case = ac.paper_case(1, t_final=0.6)
+
+    def f1(t, x):
+        if t > 0.347:
+            raise ValueError("f1 left its domain")
+        return 2.0 * x[0] ** 2 * np.sin(x[0])
+
+    def f2(t, x):
+        return x[0] ** 2 + x[0] * x[1] + x[1] * np.cos(x[0])
+
+    def f3(t, x):
+        return x[0] * x[2] + x[1] ** 2 + x[2] * np.sin(x[1])
+
+    plant = ac.strict_feedback_plant(
+        [f1, f2, f3], delta=lambda t, x: 0.1 * np.sin(t))
+    loop = ac.adsc_closed_loop(plant, case.fault, case.reference,
+                               case.design)
+    T = case.timepts()
+    tight = dict(rtol=1e-9, atol=1e-12)
+    resp = simulate(loop, T, case.initial_state, engine=engine,
+                    ignore_errors=True, solve_ivp_kwargs=tight)
+    assert not resp.success
+    assert re.search(r"failed at t = 0\.347\d* s: block 'plant' raised "
+                     r"ValueError in f1: f1 left its domain", resp.message)
+    # every output time before the failure, as a run that ends there
+    # gives them (to the solver's tolerance: its last step is cut short)
+    assert resp.time[-1] == T[T <= 0.347][-1]
+    whole = simulate(loop, T[T <= 0.347], case.initial_state,
+                     engine=engine, solve_ivp_kwargs=tight)
+    np.testing.assert_allclose(resp.outputs, whole.outputs, rtol=1e-6,
+                               atol=1e-6)
+    with pytest.raises(ac.SimulationError, match="block 'plant'") as info:
+        simulate(loop, T, case.initial_state, engine=engine)
+    assert info.value.t == pytest.approx(0.347, abs=0.01)
+    assert info.value.response.time.size == resp.time.size
+
+
+def test_threads_sharing_a_loop_on_the_stock_path_agree_with_serial():
+    case = ac.paper_case(1, t_final=0.3, t1=0.1)
+    T = np.linspace(0.0, 0.3, 31)
+    values = [{'c1': c, 'tau3': tau} for c, tau in
+              [(2.7, 0.02), (4.0, 0.03), (1.5, 0.05), (3.0, 0.01)]]
+    serial = [case.simulate(T, params=p, fast=False).outputs for p in values]
+    results = [None] * len(values)
+
+    def work(k):
+        for _ in range(3):
+            results[k] = case.simulate(T, params=values[k],
+                                       fast=False).outputs
+
+    threads = [threading.Thread(target=work, args=(k,))
+               for k in range(len(values))]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    for got, want in zip(results, serial):
+        np.testing.assert_array_equal(got, want)
+
+
+def _nan_reference_loop(case):
+    ref = ac.reference_signal(
+        lambda t: math.sin(t) if t < 0.5 else math.nan, math.cos)
+    return ac.adsc_closed_loop(case.plant, case.fault, ref, case.design)
+
+
+def _log_plant_loop(case):
+    plant = ac.strict_feedback_plant([
+        lambda t, x: 2.0 * x[0] ** 2 * math.sin(x[0]),
+        lambda t, x: math.log(x[1] + 0.4) + x[0] ** 2,
+        lambda t, x: x[0] * x[2] + x[1] ** 2 + x[2] * math.sin(x[1])])
+    return ac.adsc_closed_loop(plant, case.fault, case.reference,
+                               case.design)
+
+
+@pytest.mark.parametrize("build, params, ivp, pattern", [
+    (_nan_reference_loop, {}, {},
+     r"diverged near t = 0\.5\d* s: output yd = nan at t = 0\.5"),
+    (_log_plant_loop, {}, {},
+     r"failed at t = 0\.0(19|20)\d* s: block 'plant' raised ValueError in "
+     r"<lambda>: math domain error"),
+    (None, {'b0': -1.0}, {},
+     r"diverged near t = 0\.0013\d* s: \|delta_hat\| passed 1e\+12"),
+    (None, {}, {'max_step': 1e-4},
+     r"stopped at t = [\d.]+ s of 1 s: it needed more than 5000 "
+     r"right-hand-side evaluations"),
+], ids=['yd-nan', 'log-domain', 'b0-negative', 'budget'])
+def test_both_engines_fail_the_same_way(build, params, ivp, pattern):
+    case = ac.paper_case(1, t_final=1.0)
+    loop = case.closed_loop if build is None else build(case)
+    errors = {}
+    for engine in ('python', 'numba'):
+        with pytest.raises(ac.SimulationError) as info:
+            simulate(loop, case.timepts(), case.initial_state,
+                     engine=engine, params=params, solve_ivp_kwargs=ivp,
+                     max_evaluations=5000)
+        errors[engine] = info.value
+        assert re.search(pattern, str(info.value)), (engine, info.value)
+    py, nb = errors['python'], errors['numba']
+    # the same message but for the time, which agrees to the tolerance
+    number = r"-?\d+(\.\d+)?(e[+-]?\d+)?"
+    assert re.sub(number, "#", str(py)) == re.sub(number, "#", str(nb))
+    assert nb.t == pytest.approx(py.t, abs=2e-3)
+
+
+@pytest.mark.parametrize("option, value", [
+    ('rtol', 0.0), ('rtol', -1e-3), ('rtol', math.nan), ('atol', -1.0),
+    ('atol', 0.0), ('max_step', 0.0), ('max_step', math.nan),
+    ('first_step', -1.0)])
+@pytest.mark.parametrize("engine", ['python', 'numba'])
+def test_bad_solver_options_are_named_before_the_solver_starts(
+        option, value, engine):
+    case = short_case()
+    with pytest.raises(ValueError, match=rf"solve_ivp_kwargs\['{option}'\] "
+                       rf"must be positive; got"):
+        case.simulate(engine=engine, solve_ivp_kwargs={option: value})
+
+
+@pytest.mark.parametrize("engine", ['python', 'numba'])
+def test_a_bogus_method_is_named(engine):
+    with pytest.raises(ValueError, match="solve_ivp_method must be one of "
+                       r".*got 'bogus'"):
+        short_case().simulate(engine=engine, solve_ivp_method='bogus')
+
+
+def test_list_params_run_on_both_engines_as_arrays():
+    case = ac.paper_case(1, t_final=0.2, t1=0.1)
+    T = np.linspace(0.0, 0.2, 21)
+    as_lists = {'theta1_0': [0.0] * 5, 'Phi1': (85.0 * np.eye(5)).tolist()}
+    as_arrays = {k: np.array(v) for k, v in as_lists.items()}
+    want = case.simulate(T, params=as_arrays).outputs
+    for engine in ('python', 'numba'):
+        got = case.simulate(T, params=as_lists, engine=engine).outputs
+        np.testing.assert_allclose(got, want, rtol=1e-6, atol=1e-8)
+
+
+def test_a_result_too_large_is_refused_with_its_size():
+    case = ac.paper_case(1, t_final=1e5)
+    with pytest.raises(ValueError, match=r"timepts has 10000001 points: .* "
+                       r"need about 27\.\d GiB, more than the 4 GiB .* pass "
+                       r"fewer output points"):
+        case.simulate()
+
+
+def test_a_run_time_rho_above_one_warns_as_at_build_time():
+    case = ac.paper_case(1, t_final=0.1, rho=0.5, f0=0.0)
+    with pytest.warns(UserWarning, match=r"rho = 1\.5 > 1"):
+        case.simulate(params={'rho': 1.5})
+    with pytest.warns(UserWarning, match=r"rho = 1\.5 > 1"):
+        ac.actuator_fault(rho=1.5)
+
+
+@pytest.mark.parametrize("factory", [
+    lambda: ac.strict_feedback_plant([None], dt=0.1),
+    lambda: ac.dsc_filter(0.02, dt=0.1),
+    lambda: ac.actuator_fault(dt=True),
+    lambda: ac.Block(None, lambda t, x, u, p: u, inputs=1, outputs=1,
+                     dt=None)])
+def test_discrete_time_blocks_are_refused_when_built(factory):
+    with pytest.raises(ValueError, match=r"dt must be 0: .*continuous-time"):
+        factory()
+
+
+def test_simulate_refuses_discrete_time_without_recommending_iterating():
+    sys = control.NonlinearIOSystem(lambda t, x, u, p: -x, None, states=1,
+                                    inputs=0, outputs=1, dt=0.1)
+    with pytest.raises(ValueError, match="discrete-time") as info:
+        simulate(sys, [0.0, 1.0], [1.0])
+    assert "input_output_response" not in str(info.value)

@@ -16,6 +16,12 @@ onset and the initial state are data, in the vector ``p`` (see `Layout`)
 and in the solver's arguments. What shapes the code is the wiring, the
 kernels and the user's functions, which `adsc_control.engines.cache`
 hashes to name the file.
+
+The user's functions (a plain block's callbacks, the functions a kernel
+calls) are compiled with bounds checks, and, so that an error they raise
+can be traced to its block, ``evaluate`` writes the time into region S
+of ``p`` and, before each of them, its number (`Layout.callables`); the
+kernels run unchecked and untraced.
 """
 
 import ast
@@ -30,10 +36,10 @@ import numpy as np
 from .._validate import Constant
 
 __all__ = ['LeafSpec', 'Layout', 'Link', 'NumbaCompileError', 'generate',
-           'argument_kinds', 'VERSION']
+           'argument_kinds', 'VERSION', 'STATUS']
 
 #: Bumped when the generated code changes shape: old files are not reused.
-VERSION = '4'
+VERSION = '5'
 
 
 class NumbaCompileError(TypeError):
@@ -67,8 +73,10 @@ class Layout:
 
     ``p[int(p[r]):int(p[r + 1])]`` is region r: regions 0..L-1 hold each
     block's packed parameters (`Kernel.pack`), L..2L-1 each block's
-    scratch w, 2L the block outputs Y, 2L+1 the gathered inputs U and
-    2L+2 the values C of the kernels' calls.
+    scratch w, 2L the block outputs Y, 2L+1 the gathered inputs U,
+    2L+2 the values C of the kernels' calls and 2L+3 the status S
+    (``STATUS`` entries: the number, counted from 1, of the user's
+    function being evaluated, and the time of the evaluation).
 
     Attributes
     ----------
@@ -80,6 +88,10 @@ class Layout:
     links : dict
         Name in the module -> `Link`: the functions the code calls,
         bound in the module before it runs.
+    callables : list of (str, str)
+        The user's functions in the order of their numbers in S: (the
+        block's name, the function's name, or ``'updfcn'``/``'outfcn'``
+        for a plain block's lambda).
     """
 
     nleaves: int
@@ -88,12 +100,14 @@ class Layout:
     nc: int
     constants: list
     links: dict
+    callables: list = dataclasses.field(default_factory=list)
 
     def region(self, kind, k=0):
-        """Index of a region: ('params'|'scratch', k), 'Y', 'U' or 'C'."""
+        """Index of a region: ('params'|'scratch', k), 'Y', 'U', 'C' or
+        'S'."""
         L = self.nleaves
         return {'params': k, 'scratch': L + k, 'Y': 2 * L, 'U': 2 * L + 1,
-                'C': 2 * L + 2}[kind]
+                'C': 2 * L + 2, 'S': 2 * L + 3}[kind]
 
 
 # -- the generator ------------------------------------------------------------
@@ -139,6 +153,10 @@ class _Names:
 
 
 _CALLBACK = ('scalar', 'array', 'array', 'none')
+
+#: Entries of region S: the number of the user's function under way (0:
+#: none), and the time of the evaluation.
+STATUS = 2
 
 
 def _builtin(fn):
@@ -248,15 +266,28 @@ def _partial(fn, kinds, where, nc, constants):
     return (lead, keys), tuple(bound.args), nc + len(values)
 
 
-def _adapter(fn, block):
+def _adapter(fn, block, what):
     """A function that copies a plain callback's result into an array
-    (it keeps reference counting: the callback may allocate)."""
-    return (f'\n\n@njit(**JIT_NRT)\ndef {fn}_into(t, x, u, out):\n'
+    (it keeps reference counting: the callback may allocate; and checks
+    the result's length)."""
+    wrong = (f"the {what} of block {_comment(block)!r} returned the wrong "
+             f"number of values")
+    return (f'\n\n@njit(**JIT_USER)\ndef {fn}_into(t, x, u, out):\n'
             f'    """{fn}(t, x, u, None) of block {_comment(block)!r}, '
             f'into out."""\n'
             f'    r = {fn}(t, x, u, None)\n'
+            f'    if len(r) != out.size:\n'
+            f'        raise ValueError({wrong!r})\n'
             f'    for j in range(out.size):\n'
             f'        out[j] = r[j]\n')
+
+
+def _label(fn, role):
+    """A plain callback's name for the errors: its own, or its role
+    (``'updfcn'``) for a lambda."""
+    fn = getattr(fn, 'py_func', fn)             # a numba dispatcher
+    name = getattr(fn, '__name__', '')
+    return role if not name.isidentifier() else name
 
 
 def _regions(L):
@@ -268,7 +299,9 @@ def _regions(L):
             (f'region {2 * L + 1}', 'U, the gathered inputs of blocks '
              'not read from Y'),
             (f'region {2 * L + 2}', "C, the values of the kernels' calls "
-             "and other data")]
+             "and other data"),
+            (f'region {2 * L + 3}', "S, the user's function under way and "
+             "the time")]
     return '\n'.join(f'    {a:16s}{b}' for a, b in rows)
 
 
@@ -306,6 +339,13 @@ def generate(diagram, specs, title=''):
     adapters = []               # functions around a plain block's callbacks
     nu = nc = 0
     constants = []
+    callables = []              # the user's functions, numbered from 1
+
+    def traced(block, what):
+        """The store that marks a user's function as under way."""
+        callables.append((block, what))
+        return f'S[0] = {float(len(callables))!r}'
+
     for k in diagram.order:
         spec, leaf = specs[k], diagram.leaves[k]
         xs, ys = diagram.states[k], diagram.outputs[k]
@@ -341,14 +381,18 @@ def generate(diagram, specs, title=''):
                 fn = names.bind(spec.outfcn, f'{b}_outfcn', 'user',
                                 f"the outfcn of block '{spec.name}'",
                                 _CALLBACK)
-                adapters.append(_adapter(fn, spec.name))
+                adapters.append(_adapter(fn, spec.name, 'outfcn'))
+                sig.append('    ' + traced(spec.name,
+                                          _label(spec.outfcn, 'outfcn')))
                 sig.append(f'    {fn}_into(t, {b}x, {b}u, '
                            f'Y[{ys.start}:{ys.stop}])')
             if leaf.nstates:
                 fn = names.bind(spec.updfcn, f'{b}_updfcn', 'user',
                                 f"the updfcn of block '{spec.name}'",
                                 _CALLBACK)
-                adapters.append(_adapter(fn, spec.name))
+                adapters.append(_adapter(fn, spec.name, 'updfcn'))
+                upd.append('        ' + traced(spec.name,
+                                              _label(spec.updfcn, 'updfcn')))
                 upd.append(f'        {fn}_into(t, {b}x, {b}u, '
                            f'dx[{xs.start}:{xs.stop}])')
             continue
@@ -371,8 +415,10 @@ def generate(diagram, specs, title=''):
                 # its bound numbers are data: C entries after the calls'
                 first, kinds, nc = _partial(fn, kinds, where, nc, constants)
                 args = ', '.join(a for a in (first[0], args, first[1]) if a)
-            call = _builtin(base) or names.bind(base, f'{b}_call{j}', 'user',
-                                                where, kinds)
+            call = _builtin(base)
+            if call is None:
+                call = names.bind(base, f'{b}_call{j}', 'user', where, kinds)
+                sig.append('    ' + traced(spec.name, label))
             sig.append(f'    {b}c[{j}] = {call}({args})')
         out = names.bind(kern.output, kern.output.__name__.lstrip('_'),
                          'kernel', f"the output kernel of '{spec.name}'")
@@ -385,16 +431,19 @@ def generate(diagram, specs, title=''):
                        f'dx[{xs.start}:{xs.stop}])')
     outs = [f'        y[{i}] = {_linear(row, "Y")}'
             for i, row in enumerate(diagram.output_map)]
+    status = (f'    S = {_region(2 * L + 3)}\n    S[1] = t   # for the '
+              f'errors of the user\'s functions\n' if callables else '')
     source = _TEMPLATE.format(
         title=_comment(title), L=L, nx=diagram.system.nstates,
         version=VERSION, regions=_regions(L),
         Y=_region(2 * L), U=_region(2 * L + 1), C=_region(2 * L + 2),
-        adapters=''.join(adapters),
+        status=status, adapters=''.join(adapters),
         outputs='\n'.join(sig) or '    pass',
         updates='\n'.join(upd) or '        pass',
         map='\n'.join(outs) or '        pass')
     return source, Layout(nleaves=L, ny=ny, nu=nu, nc=nc,
-                          constants=constants, links=names.links)
+                          constants=constants, links=names.links,
+                          callables=callables)
 
 
 _TEMPLATE = '''\
@@ -425,9 +474,11 @@ from adsc_control.engines.dopri5 import OUT_SIG, RHS_SIG
 
 # Nothing here allocates, and every array view lives only while the
 # function that made it runs: no reference counting (_nrt=False), which
-# is most of the cost of passing views to the kernels.
+# is most of the cost of passing views to the kernels. The adapters of
+# the user's callbacks keep it, and check their bounds, as the callbacks.
 JIT = dict(cache=True, error_model='numpy', _nrt=False)
-JIT_NRT = dict(cache=True, error_model='numpy', _nrt=True)
+JIT_USER = dict(cache=True, error_model='numpy', _nrt=True,
+                boundscheck=True)
 {adapters}
 
 @njit(**JIT)
@@ -441,7 +492,7 @@ def evaluate(t, x, p, dx, y, derivative):
     Y = {Y}
     U = {U}
     C = {C}
-{outputs}
+{status}{outputs}
     if derivative > 0.0:
 {updates}
     else:

@@ -10,11 +10,14 @@ system. `pack` forms a run's data vector p.
 
 Kernels are compiled alone (numba caches them beside their modules), so
 a new diagram of known kinds compiles only its own glue, which calls
-them; the user's functions are compiled into the glue.
+them; the user's functions are compiled into the glue, with bounds
+checks (an index past an array raises IndexError, as in Python).
+
+A cache entry that fails to load (a damaged file) is discarded and
+compiled again, with a `CacheWarning` (`adsc_control.engines.cache`).
 """
 
 import importlib.util
-import os
 import sys
 import threading
 import types
@@ -29,8 +32,8 @@ from numba.core.errors import NumbaError
 import control
 
 from ..blocks import Block
-from .cache import cache_dir, fingerprint, write_once
-from .codegen import LeafSpec, NumbaCompileError, generate
+from .cache import fingerprint, recovering, store
+from .codegen import STATUS, LeafSpec, NumbaCompileError, generate
 from .diagram import flatten
 from .kernels import linear_kernel
 
@@ -52,7 +55,7 @@ def _global_names(code, names):
     return names
 
 
-def _with_jitted_helpers(fn, cache, nrt, busy):
+def _with_jitted_helpers(fn, cache, nrt, busy, check):
     """`fn`, or a copy whose plain-function globals are compiled too."""
     helpers = {}
     for name in _global_names(fn.__code__, set()):
@@ -63,7 +66,7 @@ def _with_jitted_helpers(fn, cache, nrt, busy):
     if not helpers:
         return fn
     scope = dict(fn.__globals__)
-    scope.update({name: _jit(h, cache, nrt, busy)
+    scope.update({name: _jit(h, cache, nrt, busy, check)
                   for name, h in helpers.items()})
     clone = types.FunctionType(fn.__code__, scope, fn.__name__,
                                fn.__defaults__, fn.__closure__)
@@ -73,26 +76,31 @@ def _with_jitted_helpers(fn, cache, nrt, busy):
     return clone
 
 
-def _jit(fn, cache, nrt=True, busy=frozenset()):
+def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
     """A numba dispatcher of `fn` (and of the functions it calls).
 
     Kernels are compiled without reference counting (``nrt=False``: they
-    allocate nothing), and cached on disk by numba; the user's functions
-    keep it (they may allocate) and are not cached alone (the program
+    allocate nothing) or bounds checks, and cached on disk by numba; the
+    user's functions (``check=True``) keep reference counting (they may
+    allocate), get bounds checks, and are not cached alone (the program
     that calls them is).
     """
     if isinstance(fn, numba.core.dispatcher.Dispatcher):
-        if 'nrt' in fn.targetoptions or '_nrt' in fn.targetoptions:
+        options = fn.targetoptions
+        if ('nrt' in options or '_nrt' in options) and (
+                not check or 'boundscheck' in options):
             return fn
         fn = fn.py_func     # else it would inherit the caller's _nrt=False
-    key = (fn, cache, nrt)
+    key = (fn, cache, nrt, check)
     disp = _JITTED.get(key)
     if disp is None:
         if fn in busy:
             raise NumbaCompileError(f"{fn.__qualname__} is recursive")
-        target = _with_jitted_helpers(fn, cache, nrt, busy | {fn})
+        target = _with_jitted_helpers(fn, cache, nrt, busy | {fn}, check)
         # explicit either way: a callee inherits the caller's setting
         options = dict(cache=cache, error_model='numpy', _nrt=nrt)
+        if check:
+            options['boundscheck'] = True
         disp = _JITTED[key] = numba.njit(**options)(target)
     return disp
 
@@ -156,7 +164,7 @@ def _explain(layout, error):
         if link.role != 'user':
             continue
         try:
-            _jit(link.obj, False).compile(
+            _jit(link.obj, False, check=True).compile(
                 tuple(_TYPES[k] for k in link.kinds))
         except NumbaError as exc:
             reason = _reason(exc)
@@ -178,7 +186,33 @@ class Program:
     def __init__(self, module, layout, digest):
         self.module, self.layout, self.digest = module, layout, digest
         self.rhs, self.out = module.rhs, module.out
-        self.evaluate = module.evaluate
+
+    def evaluate(self, t, x, p, dx, y, derivative):
+        """The module's ``evaluate``, called from Python (it compiles
+        on first use, loading from the disk cache)."""
+        return recovering(lambda: self.module.evaluate(t, x, p, dx, y,
+                                                       derivative))
+
+    def culprit(self, p):
+        """(block, callable) of the user's function that was under way
+        in the last evaluation with data `p`, or (None, None)."""
+        r = self.layout.region('S')
+        k = int(p[int(p[r])])
+        if 0 < k <= len(self.layout.callables):
+            return self.layout.callables[k - 1]
+        return None, None
+
+    def status_time(self, p):
+        """The time of the last evaluation that called a user's
+        function with data `p` (NaN if none)."""
+        r = self.layout.region('S')
+        return float(p[int(p[r]) + 1])
+
+    def clear_status(self, p):
+        """Mark no user's function under way and no time, in `p`."""
+        r = self.layout.region('S')
+        p[int(p[r])] = 0.0
+        p[int(p[r]) + 1] = np.nan
 
 
 _PROGRAMS = {}
@@ -186,22 +220,32 @@ _LOCK = threading.RLock()
 _BY_SYSTEM = weakref.WeakKeyDictionary()
 
 
-def _load(source, layout, digest):
-    path = os.path.join(cache_dir(), f'adsc_{digest}.py')
-    write_once(path, source)
-    name = f'adsc_control_numba_{digest}'
+def _execute(source, path, layout, name):
+    """The generated module, run from `source` (the text of `path`):
+    its decorators compile ``rhs`` and ``out``, or load them."""
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     for key, link in layout.links.items():
         if link.role == 'kernel':
             module.__dict__[key] = _jit(link.obj, True, nrt=False)
         elif _compilable(link.obj):
-            module.__dict__[key] = _jit(link.obj, False)
+            module.__dict__[key] = _jit(link.obj, False, check=True)
     sys.modules[name] = module
     try:
-        spec.loader.exec_module(module)
-    except (NumbaError, NameError) as exc:
+        # from the text, not through a .pyc: one file less to go bad
+        exec(compile(source, path, 'exec'), module.__dict__)
+    except BaseException:
         del sys.modules[name]
+        raise
+    return module
+
+
+def _load(source, layout, digest):
+    path = store(f'adsc_{digest}.py', source)
+    name = f'adsc_control_numba_{digest}'
+    try:
+        module = recovering(lambda: _execute(source, path, layout, name))
+    except (NumbaError, NameError) as exc:
         _explain(layout, exc)
     return Program(module, layout, digest)
 
@@ -259,7 +303,7 @@ def pack(layout, specs, leaves, leaf_params):
         size = 0 if kern is None else kern.scratch
         scratch.append(int(size(local) if callable(size) else size))
     sizes = [a.size for a in parts] + scratch + [layout.ny, layout.nu,
-                                                 layout.nc]
+                                                 layout.nc, STATUS]
     head = len(sizes) + 1
     offsets = head + np.concatenate(([0], np.cumsum(sizes)))
     p = np.zeros(int(offsets[-1]))

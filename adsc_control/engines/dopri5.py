@@ -13,8 +13,9 @@ agree with scipy's to rounding (scipy sums its dot products in BLAS, in
 another order), with the same number of right-hand-side evaluations.
 
 The right-hand side and the output function are numba first-class
-functions of one fixed signature, so `integrate` is compiled once (and
-cached on disk) for all of them::
+functions of one fixed signature, so the solver (`integrate_compiled`,
+which `integrate` calls) is compiled once (and cached on disk) for all
+of them::
 
     from numba import njit
     from adsc_control.engines.dopri5 import RHS_SIG, OUT_SIG, solve
@@ -41,7 +42,11 @@ Unlike scipy, a run stops with a status code instead of raising or
 running away (see the module constants): a state beyond a bound, a
 non-finite trial step that the solver cannot shrink past, a spent
 budget of evaluations, a step size below scipy's limit or a floor given
-by the caller. What was computed up to the last accepted step is kept.
+by the caller. What was computed up to the last accepted step is kept,
+and kept track of in the ``progress`` array, updated in place as the
+run goes on: if `rhs` or `out` raises (a bounds-checked user function,
+say), the caller still knows how many output rows are written, the time
+of the last accepted step and the evaluations made.
 """
 
 import warnings
@@ -49,9 +54,12 @@ import warnings
 import numpy as np
 from numba import njit, types
 
-__all__ = ['integrate', 'solve', 'Solution', 'RHS_SIG', 'OUT_SIG',
-           'no_output', 'SUCCESS', 'STATE_BOUND', 'NONFINITE', 'BUDGET',
-           'STEP_TOO_SMALL', 'MESSAGES']
+from .cache import recovering
+
+__all__ = ['integrate', 'integrate_compiled', 'solve', 'Solution',
+           'RHS_SIG', 'OUT_SIG', 'no_output', 'SUCCESS', 'STATE_BOUND',
+           'NONFINITE', 'BUDGET', 'STEP_TOO_SMALL', 'MESSAGES',
+           'PROGRESS', 'ROWS', 'T_ACCEPTED', 'EVALUATIONS', 'STEPS']
 
 # ---------------------------------------------------------------- status
 #: Reached ``t_end``.
@@ -77,6 +85,19 @@ MESSAGES = {
     STEP_TOO_SMALL: "Required step size is less than spacing between "
                     "numbers (or than the step size floor).",
 }
+
+# -------------------------------------------------------------- progress
+#: Size of the ``progress`` array `integrate` keeps up to date.
+PROGRESS = 4
+#: Its entry of the output rows written.
+ROWS = 0
+#: Its entry of the time of the last accepted step (t0 before the first).
+T_ACCEPTED = 1
+#: Its entry of the rhs evaluations made, a step's counted once computed
+#: (those of a step that raises are not).
+EVALUATIONS = 2
+#: Its entry of the accepted steps recorded in ``steps_t``, ``steps_y``.
+STEPS = 3
 
 # ------------------------------------------------------------ signatures
 _VEC = types.float64[::1]
@@ -126,6 +147,14 @@ PT = np.ascontiguousarray(P.T)    # P by columns, for the loops below
 # IEEE arithmetic (x/0 -> inf, no exception); no fastmath: the rounding
 # must be scipy's.
 _JIT = dict(cache=True, error_model='numpy')
+
+
+def _compiled(sig):
+    """``njit(sig, **_JIT)``, compiled now: from numba's disk cache, or
+    again if its entry there is damaged (`cache.recovering`)."""
+    def decorate(fn):
+        return recovering(lambda: njit(sig, **_JIT)(fn))
+    return decorate
 
 
 # --------------------------------------------------------------- helpers
@@ -293,7 +322,7 @@ def _dense_output(t, t_old, h, y_old, Q, y):
                     + Q[3, i] * p4) + y_old[i]
 
 
-@njit(OUT_SIG, **_JIT)
+@_compiled(OUT_SIG)
 def no_output(t, x, p, y):
     """An output function with no outputs (use with ny = 0)."""
     return
@@ -313,13 +342,18 @@ INTEGRATE_SIG = _RESULT(
     types.float64, types.float64,              # h_min, state_bound
     types.int64,                               # max_evals
     types.float64[:, ::1], types.float64[:, ::1],  # xs, ys
-    _VEC)                                      # x_end
+    _VEC, _VEC,                                # x_end, progress
+    _VEC, types.float64[:, ::1])               # steps_t, steps_y
 
 
-@njit(INTEGRATE_SIG, **_JIT)
-def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
-              first_step, h_min, state_bound, max_evals, xs, ys, x_end):
+@_compiled(INTEGRATE_SIG)
+def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
+                       max_step, first_step, h_min, state_bound, max_evals,
+                       xs, ys, x_end, progress, steps_t, steps_y):
     """Integrate x' = rhs(t, x; p) from t0 to t_end, as scipy's RK45.
+
+    The compiled solver: `integrate` with a `progress` array always
+    given (callable from nopython code).
 
     Parameters
     ----------
@@ -359,6 +393,18 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
         Written: the outputs at each output time.
     x_end : ndarray, shape (n,)
         Written: the state at the time reached.
+    progress : ndarray, shape (PROGRESS,)
+        Written as the run goes on: ``progress[ROWS]`` the rows of `xs`
+        and `ys` written, ``progress[T_ACCEPTED]`` the time of the last
+        accepted step, ``progress[EVALUATIONS]`` the rhs evaluations of
+        the calls and steps completed: what is known if `rhs` or `out`
+        raises; ``progress[STEPS]`` the accepted steps recorded.
+    steps_t : ndarray, shape (k,)
+        Written: the time of each accepted step, while there is room
+        (size 0: none recorded; ``max_evals // 6 + 1`` entries hold every
+        step a call can take).
+    steps_y : ndarray, shape (k, ny)
+        Written: the outputs at those steps.
 
     Returns
     -------
@@ -406,6 +452,11 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
     filled = 0
     h_abs = 0.0
     status = -1                               # running
+    progress[ROWS] = 0.0
+    progress[T_ACCEPTED] = t0
+    progress[EVALUATIONS] = 0.0
+    progress[STEPS] = 0.0
+    recorded = 0
 
     if not _all_finite(x0):
         status = NONFINITE
@@ -414,15 +465,18 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
     else:
         rhs(t, y, p, K[0])
         nfev = 1
+        progress[EVALUATIONS] = 1.0
         while filled < m and direction * (tout[filled] - t0) <= 0.0:
             xs[filled, :] = y
             out(tout[filled], xs[filled], p, ys[filled])
             filled += 1
+            progress[ROWS] = filled
         if t0 == t_end or n == 0:
             t = t_end
             while filled < m:                 # n = 0: outputs of t alone
                 out(tout[filled], xs[filled], p, ys[filled])
                 filled += 1
+                progress[ROWS] = filled
             status = SUCCESS
         elif not _all_finite(K[0]):
             status = NONFINITE
@@ -435,6 +489,7 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
                 rhs, t, y, p, t_end, max_step, K[0], direction, rtol,
                 atol_v, y_stage, K[1], y_new)
             nfev += 1
+            progress[EVALUATIONS] = nfev
 
     while status < 0:
         # --- one step: scipy's RungeKutta._step_impl
@@ -466,6 +521,7 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
 
             _rk_step(rhs, t, y, p, h, K, y_stage, y_new)
             nfev += N_STAGES
+            progress[EVALUATIONS] = nfev
             error_norm, finite = _error_norm(K, h, y, y_new, rtol, atol_v,
                                              y_stage)
             nonfinite = not finite
@@ -503,11 +559,18 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
                 _dense_output(tk, t, h, y, Q, xs[filled])
             out(tk, xs[filled], p, ys[filled])
             filled += 1
+            progress[ROWS] = filled
 
-        # --- accept: FSAL, and the guards
+        # --- accept: FSAL, the step recorded, and the guards
         K[0, :] = K[N_STAGES]
         y, y_new = y_new, y
         t = t_new
+        progress[T_ACCEPTED] = t
+        if recorded < steps_t.size:
+            steps_t[recorded] = t
+            out(t, y, p, steps_y[recorded])
+            recorded += 1
+            progress[STEPS] = recorded
         if _max_abs(y) > state_bound:
             status = STATE_BOUND
         elif direction * (t - t_end) >= 0:
@@ -515,6 +578,29 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
 
     x_end[:] = y
     return status, nfev, filled, t, h_abs
+
+
+def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
+              first_step, h_min, state_bound, max_evals, xs, ys, x_end,
+              progress=None, steps_t=None, steps_y=None):
+    """Integrate x' = rhs(t, x; p) from t0 to t_end, as scipy's RK45.
+
+    `integrate_compiled` (see it for the parameters and the returns),
+    whose `progress` array is optional here: None gives a private one,
+    and so are the arrays of the accepted steps (None: none recorded).
+    No argument is checked (`solve` checks them).
+    """
+    if progress is None:
+        progress = np.empty(PROGRESS)
+    if steps_t is None:
+        steps_t, steps_y = _NO_STEPS, np.empty((0, ys.shape[1]))
+    return integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
+                              max_step, first_step, h_min, state_bound,
+                              max_evals, xs, ys, x_end, progress, steps_t,
+                              steps_y)
+
+
+_NO_STEPS = np.empty(0)
 
 
 # ------------------------------------------------------ Python interface

@@ -21,6 +21,12 @@ scipy's RK45, compiled), on a right-hand side generated for the diagram
    after a block's `Block.local_params`), the fault onset and the other
    data into the vector ``p``: other values recompile nothing.
 
+The user's functions are compiled with bounds checks; one that raises
+during a run (an index past its array) stops it with a
+`adsc_control.engines.segment.BlockFailure` naming the block, the
+function and the time, and counting the output rows written up to the
+last accepted step (the solver keeps track of them as it goes).
+
 What is cached where: the generated sources and their compiled code in
 ``cache_dir()`` (code in its ``__pycache__``); each kernel, compiled
 alone, beside its module by numba (a new diagram of known kinds
@@ -34,6 +40,7 @@ another parameter value, initial state or time grid.
 import warnings
 
 import numpy as np
+from scipy.integrate import RK45
 
 try:
     import numba                                        # noqa: F401
@@ -46,7 +53,9 @@ from .cache import cache_dir
 from .codegen import NumbaCompileError
 from .compiler import pack, program
 from .diagram import flatten
-from .segment import STALL_WINDOW as _STALL_WINDOW, Segment, stalled
+from .options import check_solver_options
+from .segment import (STALL_WINDOW as _STALL_WINDOW, BlockFailure, Segment,
+                      exhausting, stalled)
 
 __all__ = ['NumbaEngine', 'NumbaCompileError', 'cache_dir', 'program',
            'IVP_OPTIONS']
@@ -69,7 +78,14 @@ _SCIPY_MESSAGES = {
 
 
 def _options(ivp, method, nstates):
-    """rtol, atol, max_step, first_step from solve_ivp's options."""
+    """rtol, atol, max_step, first_step from solve_ivp's options.
+
+    Checked as for any engine (`options.check_solver_options`), then by
+    this engine's own rules: RK45, a scalar rtol, `IVP_OPTIONS` only.
+    """
+    check_solver_options(ivp, method, nstates)
+    if method is RK45:
+        method = 'RK45'
     if method != 'RK45':
         raise ValueError(f"engine='numba' integrates with RK45 (compiled); "
                          f"got solve_ivp_method={method!r}: use "
@@ -91,16 +107,8 @@ def _options(ivp, method, nstates):
                       f"Setting `rtol = np.maximum(rtol, {100 * _EPS})`.",
                       stacklevel=4)
     atol = np.array(ivp.get('atol', 1e-6), dtype=float).reshape(-1)
-    if atol.size not in (1, nstates) or np.ndim(ivp.get('atol', 0)) > 1:
-        raise ValueError("`atol` has wrong shape.")
-    if np.any(atol < 0):
-        raise ValueError("`atol` must be positive.")
     max_step = float(ivp.get('max_step', np.inf))
-    if not max_step > 0:
-        raise ValueError("`max_step` must be positive.")
     first = ivp.get('first_step')
-    if first is not None and not float(first) > 0:
-        raise ValueError("`first_step` must be positive.")
     return rtol, atol, max_step, None if first is None else float(first)
 
 
@@ -127,8 +135,12 @@ class NumbaEngine:
         Must be ``'RK45'``.
     """
 
-    def __init__(self, sys, diagram, params, counter, ivp, method='RK45'):
+    def __init__(self, sys, diagram, params, counter, ivp, method='RK45',
+                 record_steps=False):
         self.sys, self.counter = sys, counter
+        #: (times, outputs) of the accepted steps, chunk by chunk, when
+        #: recorded (see `step_outputs`)
+        self.steps = [] if record_steps else None
         self.rtol, self.atol, self.max_step, self.first_step = _options(
             dict(ivp or {}), method, sys.nstates)
         prog, specs, layout = program(sys, diagram)
@@ -147,16 +159,56 @@ class NumbaEngine:
         u = self.diagram.inputs @ p[int(p[r]):int(p[r + 1])]
         return [u[s] for s in self.diagram.input_slices]
 
+    def step_outputs(self):
+        """(times, outputs by row) at the accepted steps recorded."""
+        ny = self.sys.noutputs
+        if not self.steps:
+            return np.empty(0), np.empty((0, ny))
+        return (np.concatenate([t for t, _ in self.steps]),
+                np.concatenate([y for _, y in self.steps]))
+
+    def _step_arrays(self, allowed):
+        """Room for every step one call of the solver can take."""
+        if self.steps is None:
+            return None, None
+        room = int(allowed) // dopri5.N_STAGES + 2
+        return np.empty(room), np.empty((room, self.sys.noutputs))
+
+    def _keep_steps(self, steps_t, steps_y, progress):
+        if steps_t is not None:
+            k = int(progress[dopri5.STEPS])
+            self.steps.append((steps_t[:k].copy(), steps_y[:k].copy()))
+
     def output(self, t, x):
         """The system's outputs at (t, x)."""
         y = np.empty(self.sys.noutputs)
         self.program.out(float(t), np.array(x, dtype=float), self.p, y)
         return y
 
+    def _failure(self, exc, progress, filled):
+        """The `BlockFailure` of an error raised inside the solver (by a
+        user's function: the kernels raise nothing), after `filled` rows
+        of earlier calls; the evaluations made are counted."""
+        prog, p = self.program, self.p
+        block, where = prog.culprit(p)
+        t = prog.status_time(p)
+        if not np.isfinite(t):
+            t = float(progress[dopri5.T_ACCEPTED])
+        self.counter.add(int(progress[dopri5.EVALUATIONS]), t)
+        return BlockFailure(exc, t, filled + int(progress[dopri5.ROWS]),
+                            block=block, where=where)
+
     def run(self, t0, t1, tout, x0, Y, X, state_bound, budget, horizon):
         """Integrate from `t0` to `t1`, writing the outputs and states at
         `tout` straight into the rows of `Y` and `X` (no copy); return a
-        `Segment`, as the python engine does."""
+        `Segment`, as the python engine does.
+
+        Raises
+        ------
+        BlockFailure
+            If a user's function raised; the rows up to the last accepted
+            step are written.
+        """
         counter = self.counter
         tout = np.ascontiguousarray(tout, dtype=float)
         t0, t1 = float(t0), float(t1)
@@ -165,16 +217,25 @@ class NumbaEngine:
             raise ValueError("`first_step` exceeds bounds.")
         x = np.array(x0, dtype=float)
         x_end = np.empty(x.size)
+        progress = np.zeros(dopri5.PROGRESS)
         filled, t, stop = 0, t0, None
         window = (counter.count, t0)
         while True:
             left = budget - counter.count
             allowed = min(left, window[0] + _STALL_WINDOW - counter.count)
-            status, nfev, k, t, h = dopri5.integrate(
-                self.program.rhs, self.program.out, t, t1, x, self.p,
-                tout[filled:], self.rtol, self.atol, self.max_step,
-                first or 0.0, 0.0, float(state_bound), int(allowed),
-                X[filled:], Y[filled:], x_end)
+            self.program.clear_status(self.p)
+            steps_t, steps_y = self._step_arrays(allowed)
+            try:
+                status, nfev, k, t, h = dopri5.integrate(
+                    self.program.rhs, self.program.out, t, t1, x, self.p,
+                    tout[filled:], self.rtol, self.atol, self.max_step,
+                    first or 0.0, 0.0, float(state_bound), int(allowed),
+                    X[filled:], Y[filled:], x_end, progress, steps_t,
+                    steps_y)
+            except Exception as exc:        # a user's function raised
+                self._keep_steps(steps_t, steps_y, progress)
+                raise self._failure(exc, progress, filled) from exc
+            self._keep_steps(steps_t, steps_y, progress)
             counter.add(nfev, t)
             filled += k
             if status != dopri5.BUDGET:
@@ -184,8 +245,12 @@ class NumbaEngine:
                 break
             done = counter.count - window[0]
             rate = (t - window[1]) / done     # time per evaluation
-            if stalled(rate, t, t0, float(horizon), budget - counter.count):
+            if stalled(rate, t, counter, float(horizon),
+                       budget - counter.count):
                 stop = ('stall', (t, rate))
+                break
+            if exhausting(t, counter, float(horizon), budget):
+                stop = ('budget', t)
                 break
             window = (counter.count, t)
             x, first = x_end.copy(), h      # go on where it stopped

@@ -22,7 +22,8 @@ import control
 
 from .diagram import flatten
 
-__all__ = ['one_pass_system', 'OnePass', 'BudgetExceeded', 'Counter']
+__all__ = ['one_pass_system', 'OnePass', 'BudgetExceeded', 'Counter',
+           'LeafError']
 
 
 class BudgetExceeded(Exception):
@@ -31,6 +32,14 @@ class BudgetExceeded(Exception):
     def __init__(self, t):
         super().__init__(t)
         self.t = t
+
+
+class LeafError(Exception):
+    """A leaf block's callback raised: which leaf, which callback."""
+
+    def __init__(self, cause, block, where):
+        super().__init__(cause)
+        self.cause, self.block, self.where = cause, block, where
 
 
 class OnePass(NamedTuple):
@@ -44,9 +53,11 @@ class OnePass(NamedTuple):
 class Counter:
     """Right-hand-side evaluations of one run, and the latest time."""
 
-    def __init__(self, limit=None, progress=None):
+    def __init__(self, limit=None, progress=None, t_start=0.0):
         self.count, self.t, self.limit = 0, None, limit
         self.progress = progress
+        self.t_start = t_start          #: when the run started
+        self.best_rate = 0.0            #: fastest pace of a stall window
 
     def tick(self, t):
         """One evaluation at time t: count it, enforce the limit, and now
@@ -57,6 +68,16 @@ class Counter:
             raise BudgetExceeded(t)
         if self.progress is not None and not self.count & 255:
             self.progress(t)
+
+    def pace(self, rate):
+        """The fastest pace (time per evaluation) of a stall window so
+        far, before this one's `rate`; then note `rate`."""
+        best, self.best_rate = self.best_rate, max(self.best_rate, rate)
+        return best
+
+    def rewind(self, count, t):
+        """Forget evaluations made since the count was `count` at `t`."""
+        self.count, self.t = count, t
 
     def add(self, evaluations, t):
         """`evaluations` made by a compiled solver, up to time t."""
@@ -153,7 +174,10 @@ def one_pass_system(sys, params=None, counter=None, diagram=None):
         for k, feed, out, fn, st, pk in plan:
             u = feed(y)         # final in every fed-through entry
             us[k] = u
-            y[out] = fn(t, x[st], u, pk)
+            try:
+                y[out] = fn(t, x[st], u, pk)
+            except Exception as exc:
+                raise LeafError(exc, blocks[k].name, 'outfcn') from exc
         for k, feed in late:
             us[k] = feed(y)
         return y, us
@@ -168,7 +192,10 @@ def one_pass_system(sys, params=None, counter=None, diagram=None):
         y, us = static_io(t, x)
         dx = np.empty(nx)
         for k, fn, st, pk in states_plan:
-            dx[st] = fn(t, x[st], us[k], pk)
+            try:
+                dx[st] = fn(t, x[st], us[k], pk)
+            except Exception as exc:
+                raise LeafError(exc, blocks[k].name, 'updfcn') from exc
         return dx
 
     def outfcn(t, x, u, _):

@@ -7,18 +7,19 @@ was computed up to the last accepted step. The stall rule lives here so
 that both engines apply the same one.
 """
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ['Segment', 'BlockFailure', 'stalled', 'STALL_WINDOW',
-           'COLLAPSED']
+__all__ = ['Segment', 'BlockFailure', 'stalled', 'exhausting', 'needed',
+           'STALL_WINDOW', 'COLLAPSED']
 
 #: Evaluations over which progress is measured to detect a stalled run.
 STALL_WINDOW = 10_000
-#: The mean step (six evaluations per RK45 step), as a fraction of the
-#: run, below which the step size counts as collapsed.
-COLLAPSED = 1e-5
+#: The pace (time per evaluation) of the last window, as a fraction of
+#: the run's mean pace, below which the step size counts as collapsed.
+COLLAPSED = 1e-2
 
 
 class Segment(NamedTuple):
@@ -60,16 +61,47 @@ class BlockFailure(Exception):
         self.block, self.where = block, where
 
 
-def stalled(rate, t, t_start, t_final, left):
+def stalled(rate, t, counter, t_final, left):
     """Whether a run's step size has collapsed beyond hope.
 
     `rate` is the simulated time per right-hand-side evaluation over the
-    last `STALL_WINDOW` evaluations, `t` the time reached, `t_start` and
-    `t_final` the span and `left` the evaluations left. Stalled: the mean
-    step (six evaluations per step) is below `COLLAPSED` of the span and,
-    at this pace, finishing would need more than twice the evaluations
-    left. Both engines apply this rule.
+    last `STALL_WINDOW` evaluations, `t` the time reached, `counter` the
+    run's `Counter` (its evaluations so far and the run's start time),
+    `t_final` the end of the run and `left` the evaluations left. The
+    counter keeps the fastest window's pace (`Counter.best_rate`).
+
+    Stalled: the pace of the last window is below `COLLAPSED` times the
+    run's mean pace so far or that of its fastest window before (the
+    step size has collapsed against the run's own steps: a loop
+    chattering at a tiny step), and at this pace
+    finishing would need more than twice the evaluations left. The rule
+    compares the run with itself, so it does not depend on the length
+    of the horizon, and a tight tolerance, which makes every step small,
+    does not trip it. Both engines apply this rule.
     """
-    collapsed = 6 * rate < COLLAPSED * (t_final - t_start)
-    return left > STALL_WINDOW and collapsed and (
+    mean = (t - counter.t_start) / counter.count
+    reference = max(mean, counter.pace(rate))
+    if left <= STALL_WINDOW:
+        return False
+    return rate < COLLAPSED * reference and (
         rate <= 0 or (t_final - t) / rate > 2 * left)
+
+
+def needed(t, counter, t_final):
+    """Evaluations the whole run would take at its mean pace so far
+    (None before it has advanced)."""
+    done = t - counter.t_start
+    if not done > 0:
+        return None
+    return int(math.ceil(counter.count * (t_final - counter.t_start) / done))
+
+
+def exhausting(t, counter, t_final, budget):
+    """Whether the run, at its mean pace so far, would need more than
+    twice `budget` evaluations (judged once a tenth of it is done, so
+    that a slow start does not count for the whole)."""
+    span = t_final - counter.t_start
+    if t - counter.t_start < 0.1 * span:
+        return False
+    need = needed(t, counter, t_final)
+    return need is not None and need > 2 * budget
