@@ -25,6 +25,7 @@ from .cases import PaperCase, paper_case
 from .sweeps import sweep, grid, random_faults, ClosedLoop, SerialExecutor
 from .theory import stability_conditions
 from .explore import explore
+from .convergence import convergence
 from . import faults, figures, metrics, plants, sweeps
 
 __version__ = "0.2.0"
@@ -48,5 +49,5 @@ __all__ = [
     'simulate', 'SimulationError', 'SimulationResponse', 'check_param_keys',
     'param_keys', 'PaperCase',
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
-    'random_faults', 'ClosedLoop', 'SerialExecutor',
+    'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
 ]

@@ -1,6 +1,7 @@
 """Presets for the simulation cases of the paper's Section 5."""
 
 import dataclasses
+import importlib.util
 import math
 
 import numpy as np
@@ -74,7 +75,8 @@ class PaperCase:
                              f"step")
         return np.linspace(0.0, self.t_final, count + 1)
 
-    def simulate(self, timepts=None, *, tolerance='converged', **kwargs):
+    def simulate(self, timepts=None, *, tolerance='converged', engine=None,
+                 **kwargs):
         """Simulate the case; see `adsc_control.simulate`.
 
         Parameters
@@ -92,6 +94,14 @@ class PaperCase:
             whose figures are *not* converged (Case 1's δ̂ dips to -0.19
             there, to -0.026 converged). ``rtol``/``atol`` given in
             ``solve_ivp_kwargs`` take precedence.
+        engine : {'numba', 'python'}, optional
+            Which engine integrates the run. Default: the compiled engine
+            (``'numba'``), which makes the converged tolerance cheap (Case 1
+            in about 0.1 s once compiled; its first run compiles for 10-20
+            s, cached on disk), or ``'python'`` when numba is missing,
+            ``fast=False`` asks for python-control's own loop,
+            ``solve_ivp_method`` is not RK45 or ``solve_ivp_kwargs`` has
+            ``events``.
         **kwargs
             Passed to `adsc_control.simulate`: ``params`` (a run with
             other parameter values, e.g. ``{'tau3': 0.05, 't1': 8.0}``),
@@ -112,8 +122,25 @@ class PaperCase:
         ivp = dict(TOLERANCES[tolerance])
         ivp.update(kwargs.pop('solve_ivp_kwargs', None) or {})
         kwargs.setdefault('record_steps', True)
+        if engine is None:
+            compiled = (_HAVE_NUMBA and kwargs.get('fast', True)
+                        and kwargs.get('solve_ivp_method', 'RK45') == 'RK45'
+                        and ivp.get('events') is None)
+            engine = 'numba' if compiled else 'python'
         return simulate(self.closed_loop, timepts, self.initial_state,
-                        solve_ivp_kwargs=ivp, **kwargs)
+                        solve_ivp_kwargs=ivp, engine=engine, **kwargs)
+
+
+#: Whether numba is installed (looked up, not imported: importing it is
+#: slow, and only a numba run needs it).
+def _have_numba():
+    try:
+        return importlib.util.find_spec('numba') is not None
+    except (ImportError, ValueError):        # blocked: sys.modules entry None
+        return False
+
+
+_HAVE_NUMBA = _have_numba()
 
 
 #: Solver tolerances of `PaperCase.simulate` by name: ``'converged'``

@@ -5,6 +5,11 @@ against DSC (``complexity.txt``, ``complexity.json``,
 ``complexity.png``) and, for each scenario of Case 1 (the paper's fault,
 a rate limit, a saturation), the comparison of the controllers
 (``compare_<scenario>.txt``, ``.json``, ``.png``), and prints the tables.
+The runs are converged (rtol 1e-6, atol 1e-9, figures on a fine grid)
+and compiled (``engine='numba'``); ``--loose`` shows the first version's
+look (solve_ivp's default tolerances, figures on the 0.01 s grid).
+``--sweep`` adds the bandwidth sweep of the paper's law and
+command-filtered backstepping (``bandwidth.txt``, ``.json``).
 Wired into ``adsc-control`` by `add_parser` and `run`.
 """
 
@@ -13,10 +18,16 @@ import pathlib
 import sys
 import time
 
-__all__ = ['add_parser', 'run', 'parse_orders']
+__all__ = ['add_parser', 'run', 'parse_orders', 'scenario_keys']
 
 #: Cases the comparison knows (backstepping needs the plant as a model).
 CASES = (1,)
+
+#: Controllers run under the paper's fault only, unless named by
+#: ``--controllers``: command-filtered backstepping at its best bandwidth
+#: (the paper fault's), whose fast filters cost 4-5 times the
+#: evaluations of the other runs together.
+_PAPER_ONLY = ('command-filtered-best',)
 
 
 def parse_orders(text):
@@ -36,6 +47,19 @@ def parse_orders(text):
     return orders
 
 
+def scenario_keys(scenario, only=None):
+    """The controllers run under one scenario: `only`, or all of
+    `CASE1_KEYS` but `_PAPER_ONLY` away from the paper's fault."""
+    from .baselines import CASE1_KEYS
+    if only is not None:
+        return tuple(only)
+    if scenario == 'paper fault':
+        return CASE1_KEYS
+    # the best tuning is the paper fault's; elsewhere it costs more than
+    # the other runs together and shows nothing new
+    return tuple(k for k in CASE1_KEYS if k not in _PAPER_ONLY)
+
+
 def add_parser(subparsers):
     """Add the ``compare`` subcommand to an argparse `subparsers`."""
     p = subparsers.add_parser(
@@ -47,18 +71,32 @@ def add_parser(subparsers):
     p.add_argument('--out', default='figures', metavar='DIR',
                    help="output folder, created if missing (default: "
                         "./figures)")
-    p.add_argument('--orders', default='2-7', metavar='A-B',
-                   help="orders of the complexity table (default 2-7, "
-                        "about 15 s; 'a,b,c' also works)")
+    p.add_argument('--orders', default='2-6', metavar='A-B',
+                   help="orders of the complexity table (default 2-6, a "
+                        "few seconds; 2-7 adds 10-20 s of sympy "
+                        "derivation; 'a,b,c' also works)")
     p.add_argument('--t-final', type=float, default=20.0, metavar='S',
                    help="horizon of the comparison runs, s (default 20)")
     p.add_argument('--controllers', default=None, metavar='A,B',
-                   help="a subset of paper, backstepping, command-filtered, "
-                        "no-compensation, projection, saturation-aware "
-                        "(default: all)")
+                   help="a subset of paper, paper-matched, backstepping, "
+                        "backstepping-gain, backstepping-peak, "
+                        "command-filtered, command-filtered-matched, "
+                        "command-filtered-best, no-compensation, projection, "
+                        "saturation-aware (default: all; "
+                        "command-filtered-best under the paper's fault only)")
     p.add_argument('--saturation-limit', type=float, default=8.0,
                    metavar='U', help="limit of the saturation scenario "
                    "(default 8)")
+    p.add_argument('--engine', default=None, choices=('numba', 'python'),
+                   help="simulation engine (default: numba where every "
+                        "block has a kernel, as all the baselines do)")
+    p.add_argument('--loose', action='store_true',
+                   help="solve_ivp's default tolerances and figures on the "
+                        "output grid (the first version's look; not "
+                        "converged)")
+    p.add_argument('--sweep', action='store_true',
+                   help="also sweep the filter bandwidth of the paper's law "
+                        "and of command-filtered backstepping (about 15 s)")
     p.set_defaults(subparser=p, run=run)
     return p
 
@@ -75,8 +113,7 @@ def run(args, stream=None):
     from .cli import check_out
     from .cases import paper_case
     from .baselines import (case1_contenders, case1_scenarios, compare_case,
-                            complexity_table)
-    from .baselines.compare import CASE1_KEYS
+                            complexity_table, bandwidth_sweep, CASE1_KEYS)
 
     message = check_out(args.out)
     if message is not None:
@@ -101,6 +138,8 @@ def run(args, stream=None):
         args.subparser.error(f"argument --saturation-limit: must be "
                              f"positive; got {args.saturation_limit!r}")
     out = pathlib.Path(args.out)
+    begin = time.perf_counter()
+    look = dict(tolerance='scipy', fine=False) if args.loose else {}
     print(f"complexity of the laws, orders {orders[0]}..{orders[-1]} ...",
           file=stream, flush=True)
     table = complexity_table(orders)
@@ -117,10 +156,12 @@ def run(args, stream=None):
         print(f"\ncase {args.case}, {name}: simulating 0..{T:g} s ...",
               file=stream, flush=True)
         start = time.perf_counter()
-        result = compare_case(case, case1_contenders(case.design, fault,
-                                                     only=only),
+        result = compare_case(case, case1_contenders(
+                                  case.design, fault,
+                                  only=scenario_keys(name, only)),
                               fault=fault, t_final=T, windows=windows,
-                              title=f"case {args.case}, {name}")
+                              title=f"case {args.case}, {name}",
+                              engine=args.engine, **look)
         wall = time.perf_counter() - start
         slug = _slug(name)
         (out / f'compare_{slug}.txt').write_text(result.format() + "\n")
@@ -129,4 +170,14 @@ def run(args, stream=None):
         result.figure().savefig(out / f'compare_{slug}.png', dpi=100)
         print(result.format(), file=stream)
         print(f"({wall:.1f} s)", file=stream, flush=True)
+    if args.sweep:
+        print(f"\ncase {args.case}, paper fault: filter bandwidths ...",
+              file=stream, flush=True)
+        sweep = bandwidth_sweep(case, t_final=T, engine=args.engine,
+                                window=(2.0, T), **look)
+        (out / 'bandwidth.txt').write_text(sweep.format() + "\n")
+        (out / 'bandwidth.json').write_text(
+            json.dumps(sweep.as_dict(), indent=2) + "\n")
+        print(sweep.format(), file=stream, flush=True)
+    print(f"\ntotal {time.perf_counter() - begin:.1f} s", file=stream)
     return 0

@@ -665,10 +665,10 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
     return out
 
 
-#: Failures that the python engine confirms for the numba engine: a
-#: block's error (numba's NaN where Python raises, e.g. a domain error)
-#: and non-finite values.
-_CONFIRMED = ('block', 'diverged', 'nonfinite')
+#: Failures that the python engine confirms for the numba engine:
+#: non-finite values (numba's NaN where Python raises, e.g. a domain
+#: error). A block's error is the numba engine's own, at its exact time.
+_CONFIRMED = ('diverged', 'nonfinite')
 
 
 def _segment(sys, runner, counter, T, i0, i1, a, b, x, Y, X, limits):
@@ -733,9 +733,12 @@ def _budget_message(sys, t, T_end, budget, counter=None):
             f"fewer output points or a shorter horizon), or look for a "
             f"loop chattering at a tiny step" if need else
             " (the loop is probably chattering at a tiny step)")
+    spent = counter is None or counter.count >= budget
+    verb = "needed" if spent else "would need"
+    after = "" if spent else f" (it stopped after {counter.count})"
     return (f"simulation of '{sys.name}' stopped at t = {t:.6g} s of "
-            f"{T_end:g} s: it needed more than {budget} right-hand-side "
-            f"evaluations (max_evaluations){hint}")
+            f"{T_end:g} s: it {verb} more than {budget} right-hand-side "
+            f"evaluations (max_evaluations){after}{hint}")
 
 
 def _round_up(n):

@@ -9,13 +9,20 @@ figure to PNG into the image widget) and the total. Prints median, min
 and max per engine: the compiled engine (``engine='numba'``, compiled
 code warm) and the python engine (the fallback). The target is a median
 total of at most 0.3 s with compiled code warm.
+
+Every run is at the explorer's tolerances (`adsc_control.explore.TOLERANCE`,
+those `PaperCase.simulate` defaults to) and keeps the solver's accepted steps
+for the figures of merit; the first line says which, with the machine's load
+average (the timings of a shared machine move with it).
 """
 
 import argparse
+import os
 import statistics
 import time
 
-from adsc_control.explore import Explorer, available_engine
+from adsc_control.cases import TOLERANCES
+from adsc_control.explore import TOLERANCE, Explorer, available_engine
 
 #: The slider moves, in turn: (control, new value); each goes back after.
 MOVES = (('tau3', 0.03), ('c1', 4.0), ('vartheta', 0.15), ('Phi3', 80.0),
@@ -41,7 +48,8 @@ def measure(engine, runs):
         if ex.message is not None:
             raise SystemExit(f"{key} = {ex.controls[key].value}: "
                              f"{ex.message}")
-        rows.append(dict(ex.timings, evaluations=ex.response.rhs_evaluations))
+        rows.append(dict(ex.timings, evaluations=ex.response.rhs_evaluations,
+                         steps=ex.metrics['steps']))
         k += 1
     return built, rows
 
@@ -53,8 +61,13 @@ def summary(name, rows):
         out.append(f"  {part:9s} median {statistics.median(values):7.3f} s"
                    f"   min {min(values):7.3f}   max {max(values):7.3f}")
     evaluations = statistics.median(r['evaluations'] for r in rows)
+    steps = ("figures from the output points and the accepted steps"
+             if all(r['steps'] for r in rows) else
+             "NO accepted steps kept on some runs: figures from the output "
+             "points only")
     return "\n".join([f"{name} ({len(rows)} redraws, median "
-                      f"{evaluations:.0f} RHS evaluations per run)"] + out)
+                      f"{evaluations:.0f} RHS evaluations per run; "
+                      f"{steps})"] + out)
 
 
 def main(argv=None):
@@ -64,6 +77,10 @@ def main(argv=None):
     parser.add_argument('--python-runs', type=int, default=5,
                         help='redraws with the python engine (0: skip)')
     args = parser.parse_args(argv)
+    tol = ', '.join(f"{k} {v:g}" for k, v in TOLERANCES[TOLERANCE].items())
+    load = ', '.join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"tolerances '{TOLERANCE}' ({tol or 'solve_ivp defaults'}); "
+          f"load average {load} on {os.cpu_count()} cores")
     results = {}
     if available_engine('auto') == 'numba':
         built, rows = measure('numba', args.runs)

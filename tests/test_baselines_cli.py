@@ -40,7 +40,27 @@ def test_compare_writes_tables_and_figures(tmp_path, capsys):
     assert rate['rows'][0]['name'] == 'paper (DSC)'
     assert not rate['rows'][0]['success']     # the paper's law diverges
     printed = capsys.readouterr().out
-    assert 'backstepping ops' in printed and 'case 1, saturation' in printed
+    assert 'BS ops tree' in printed and 'case 1, saturation' in printed
+    assert 'engine numba; converged tolerance' in printed
+    assert rate['settings']['solve_ivp_kwargs'] == {'rtol': 1e-6,
+                                                    'atol': 1e-9}
+
+
+def test_loose_look_and_scenario_keys(tmp_path, capsys):
+    from adsc_control.baselines import CASE1_KEYS
+    out = tmp_path / 'loose'
+    args = parse(['compare', '--out', str(out), '--orders', '2',
+                  '--t-final', '6', '--controllers', 'backstepping',
+                  '--loose'])
+    assert args.run(args) == 0
+    saved = json.loads((out / 'compare_paper_fault.json').read_text())
+    assert saved['settings']['solve_ivp_kwargs'] == {}
+    assert saved['settings']['fine'] is False
+    assert 'scipy tolerance' in capsys.readouterr().out
+    assert compare_cli.scenario_keys('paper fault') == CASE1_KEYS
+    assert 'command-filtered-best' not in compare_cli.scenario_keys(
+        'rate limit')
+    assert compare_cli.scenario_keys('saturation', ['paper']) == ('paper',)
 
 
 @pytest.mark.parametrize("argv, message", [

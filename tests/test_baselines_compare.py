@@ -18,25 +18,36 @@ def short(case1):
 
 
 def test_table_measures_each_run(short, case1):
+    """The figures are those of the same run on the fine grid, by hand:
+    max over the samples, RMS and ∫u² dt by the trapezoidal rule."""
+    from adsc_control.baselines.compare import fine_grid
     paper = short.row('paper (DSC)')
     resp = short.responses['paper (DSC)']
-    ref = case1.simulate(np.linspace(0, 2, 201))
+    times, keep = fine_grid(2.0, 0.01)
+    ref = ac.simulate(case1.closed_loop, times, case1.initial_state,
+                      engine='numba', solve_ivp_kwargs=dict(rtol=1e-6,
+                                                            atol=1e-9))
     t = ref.time
     e = ref.outputs[ref.output_labels.index('e')]
     u = ref.outputs[ref.output_labels.index('u')]
-    assert np.array_equal(resp.outputs, ref.outputs)
+    # the response kept is the same run on the 0.01 s output grid
+    assert np.array_equal(resp.time, np.linspace(0, 2, 201))
+    assert np.array_equal(resp.outputs, ref.outputs[:, keep])
     late = t >= 1.0
     assert paper['windows'][1]['max_abs_e'] == pytest.approx(
         np.abs(e[late]).max())
-    assert paper['windows'][1]['rms_e'] == pytest.approx(
-        np.sqrt(np.mean(e[late] ** 2)))
+    tl, el = t[late], e[late]
+    rms = np.sqrt(np.sum((el[1:] ** 2 + el[:-1] ** 2) / 2 * np.diff(tl))
+                  / (tl[-1] - tl[0]))
+    assert paper['windows'][1]['rms_e'] == pytest.approx(rms)
     assert paper['peak_abs_u'] == pytest.approx(np.abs(u).max())
     energy = float(np.sum((u[1:] ** 2 + u[:-1] ** 2) / 2 * np.diff(t)))
     assert paper['energy'] == pytest.approx(energy)
-    assert paper['rhs_evaluations'] == resp.rhs_evaluations > 0
+    assert paper['rhs_evaluations'] == ref.rhs_evaluations > 0
     assert paper['us_per_evaluation'] == pytest.approx(
         paper['wall_time_s'] / paper['rhs_evaluations'] * 1e6)
     assert paper['success'] and paper['t_end'] == 2.0
+    assert paper['engine'] == 'numba'
 
 
 def test_table_text_json_and_figure(short):
@@ -60,6 +71,8 @@ def test_a_run_that_stops_is_reported(case1):
     row = res.rows[0]
     assert not row['success'] and row['t_end'] < 3.0 and row['message']
     assert np.isnan(row['windows'][1]['max_abs_e'])
+    # what it reached when it stopped is kept aside, not as its figures
+    assert np.isnan(row['peak_abs_u']) and row['at_stop']['peak_abs_u'] > 0
     assert 'stopped at' in res.format()
     assert json.loads(json.dumps(res.as_dict()))['rows'][0]['windows'][1][
         'max_abs_e'] is None
@@ -68,7 +81,9 @@ def test_a_run_that_stops_is_reported(case1):
 def test_case1_contenders():
     d = ac.paper_case(1).design
     names = [c.name for c in bl.case1_contenders(d)]
-    assert len(names) == 5 and len(set(names)) == 5
+    assert len(names) == 10 and len(set(names)) == 10
+    assert 'backstepping, matched gains' in names
+    assert 'command-filtered, ω = 67 (= DSC 1/τ 50)' in names
     sat = ac.faults.saturation(-8, 8)
     aware = bl.case1_contenders(d, sat, only=['saturation-aware'])
     assert [c.name for c in aware] == ['saturation-aware']

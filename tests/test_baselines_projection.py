@@ -54,8 +54,10 @@ def test_without_options_it_is_the_paper_law(case1):
                                approximators=bl.projection_approximators(
                                    d, o))
     t = np.linspace(0, 3, 301)
-    a = ac.simulate(loop, t, case1.initial_state)
-    b = case1.simulate(t)
+    ivp = dict(rtol=1e-6, atol=1e-9)
+    a = ac.simulate(loop, t, case1.initial_state, solve_ivp_kwargs=ivp)
+    b = ac.simulate(case1.closed_loop, t, case1.initial_state,
+                    solve_ivp_kwargs=ivp)
     assert np.array_equal(a.outputs, b.outputs)
 
 

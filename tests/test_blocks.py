@@ -4,6 +4,7 @@ import ast
 import copy
 import pathlib
 import pickle
+import re
 import threading
 
 import numpy as np
@@ -105,7 +106,8 @@ ALLOWED = {('self', None),
            ('local', 'rows'), ('local', 'products'),
            ('blowup', 'terminal'), ('spent', 'terminal'),
            # ipywidgets and pandas are driven by attribute assignment
-           ('slider', 'tooltip'), ('widget', 'value'), ('frame', 'index')}
+           ('slider', 'tooltip'), ('widget', 'value'), ('entry', 'value'),
+           ('frame', 'index')}
 
 
 def test_no_attribute_is_set_on_control_objects_after_construction():
@@ -122,8 +124,8 @@ def test_no_attribute_is_set_on_control_objects_after_construction():
 def test_no_private_control_names():
     for path in sorted(PACKAGE.rglob('*.py')):
         text = path.read_text()
-        assert 'control._' not in text and '._update_params' not in text, \
-            path
+        assert not re.search(r"\bcontrol\._[a-z]", text) \
+            and '._update_params' not in text, path
 
 
 def test_copy_gets_its_own_budget_and_count():
@@ -133,7 +135,8 @@ def test_copy_gets_its_own_budget_and_count():
         ac.simulate(case.closed_loop.copy(), T, case.initial_state,
                     max_evaluations=100)
     r = ac.simulate(case.closed_loop.copy(), T, case.initial_state)
-    assert r.rhs_evaluations == case.simulate().rhs_evaluations > 100
+    assert r.rhs_evaluations == ac.simulate(
+        case.closed_loop, T, case.initial_state).rhs_evaluations > 100
 
 
 @pytest.mark.parametrize("dump", [copy.deepcopy,

@@ -67,7 +67,7 @@ def test_direct_call_matches_simulate(case1, tight_response):
 
 def test_simulate_forwards_timepts(case1):
     t = np.linspace(0, 6, 13)                # t1 = 5 is on this grid
-    r = case1.simulate(timepts=t, solve_ivp_method='RK23')
+    r = case1.simulate(timepts=t, solve_ivp_method='RK23', tolerance='scipy')
     np.testing.assert_array_equal(r.time, t)
     assert r.outputs.shape == (case1.closed_loop.noutputs, 13)
 

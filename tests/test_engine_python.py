@@ -18,12 +18,13 @@ import handfused_case1 as hand                                 # noqa: E402
 
 
 @pytest.mark.parametrize("number", [1, 2, 3])
-def test_one_pass_gives_the_stock_trajectory(number, responses):
+def test_one_pass_gives_the_stock_trajectory(number):
     """One pass and python-control's own loop: the same numbers, bit for bit."""
     case = ac.paper_case(number)
     stock = simulate(case.closed_loop, case.timepts(), case.initial_state,
                      fast=False)
-    fast = responses[number]                  # simulate() default: one pass
+    fast = simulate(case.closed_loop, case.timepts(),     # one pass
+                    case.initial_state)
     assert fast.output_labels == stock.output_labels
     np.testing.assert_array_equal(fast.outputs, stock.outputs)
     np.testing.assert_array_equal(fast.states, stock.states)

@@ -1,8 +1,13 @@
 """The explorer, headless: widget changes redraw with the new run, and a
-bad combination shows its message instead of raising."""
+bad combination shows its message instead of raising; a misspelt
+parameter key is an error naming the closest keys, a clamped or refused
+value is a note, and the figures it shows are those of
+`PaperCase.simulate` whatever its output step."""
 
+import dataclasses
 import importlib
 import math
+import re
 import sys
 
 import numpy as np
@@ -11,17 +16,47 @@ import pytest
 import ipywidgets
 
 import adsc_control as ac
-from adsc_control.explore import (DEFAULT_FAULTS, FAULT_LABELS, Explorer,
-                                  available_engine, explore, slider_range)
+from adsc_control.cases import TOLERANCES
+from adsc_control.explore import (DEFAULT_FAULTS, FAULT_LABELS, TOLERANCE,
+                                  Explorer, available_engine, explore,
+                                  slider_range)
+from adsc_control.metrics import case_metrics
 
 # the module (once the package exports the function, ``adsc_control.explore``
 # the attribute is the function)
 explore_module = importlib.import_module('adsc_control.explore')
 
 
+def engine_with_steps():
+    """'numba' where it imports and keeps the solver's accepted steps
+    (``record_steps=True``, which the explorer's runs ask for), else
+    'python': on an engine without them the explorer falls back to python
+    anyway, after a compile and a run on each new loop."""
+    if available_engine('auto') != 'numba':
+        return 'python'
+    case = ac.paper_case(1)
+    try:
+        resp = ac.simulate(case.closed_loop, [0.0, 0.01], case.initial_state,
+                           engine='numba', record_steps=True)
+    except Exception:
+        return 'python'
+    return 'numba' if getattr(resp, 'steps', None) is not None else 'python'
+
+
+#: The engine of the explorers below.
+ENGINE = engine_with_steps()
+
+
 @pytest.fixture(scope="module")
 def app():
-    return explore(1)
+    return explore(1, engine=ENGINE)
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    """Case 1 through `PaperCase.simulate` (its own output times, every
+    0.01 s, and its defaults: converged tolerances, accepted steps)."""
+    return ac.paper_case(1).simulate(engine=ENGINE)
 
 
 @pytest.fixture
@@ -39,7 +74,9 @@ def direct(ex, **changes):
     return ac.simulate(ex.loop, ex.timepts(), ex.x0, params=params,
                        engine=ex.engine, ignore_errors=True,
                        max_evaluations=explore_module.MAX_EVALUATIONS[
-                           ex.engine])
+                           ex.engine],
+                       solve_ivp_kwargs=TOLERANCES[TOLERANCE],
+                       record_steps=True)
 
 
 def plotted(ex, key):
@@ -65,15 +102,17 @@ def test_package_exposes_explore():
     assert ac.explore is explore
 
 
-def test_first_draw_is_the_paper_run(ex):
-    case = ac.paper_case(1)
+def test_first_draw_is_the_paper_run(ex, paper_run):
     assert ex.controls['tau3'].value == pytest.approx(0.02)
     assert ex.controls['c1'].value == pytest.approx(2.7)
     assert ex.loop is ex.case.closed_loop
-    ref = case.simulate(case.timepts(ex.step), engine=ex.engine)
+    assert ex.engine == ENGINE
+    # PaperCase.simulate samples every 0.01 s, the explorer every 0.02 s:
+    # the same solver steps, every other output point
     t, e = plotted(ex, 'e')
-    np.testing.assert_allclose(t, ref.time)
-    np.testing.assert_allclose(e, ref.outputs['e'], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(t, paper_run.time[::2])
+    np.testing.assert_allclose(e, paper_run.outputs['e'][::2], rtol=1e-9,
+                               atol=1e-12)
     assert ex.message is None and ex.metrics['success']
     late = ex.metrics['windows'][-1]
     assert late['window'] == [10.0, 20.0] and late['max_abs_e'] < 0.05
@@ -104,7 +143,9 @@ def test_a_slower_filter_shows_a_larger_error(ex):
     after = ex.metrics['windows'][-1]['max_abs_e']
     assert ex.message is None and after > 2 * before
     t, e = plotted(ex, 'e')
-    assert np.abs(e[t >= 10]).max() == pytest.approx(after)
+    # the figure counts the solver's steps too: at least what is plotted
+    assert np.abs(e[t >= 10]).max() == pytest.approx(after, rel=0.02)
+    assert after >= np.abs(e[t >= 10]).max()
 
 
 def test_a_chattering_loop_shows_its_message(ex):
@@ -143,8 +184,17 @@ def test_set_changes_several_controls_with_one_redraw(ex):
     p = ex.params()
     assert p['c1'] == pytest.approx(5.0) and p['vartheta'] == pytest.approx(
         0.2)
-    with pytest.raises(ValueError, match="unknown control"):
+    with pytest.raises(ValueError, match=r"unknown key 'tau9' \(closest: "
+                       r"'tau3', 'tau2'.*adsc_control\.PARAMETERS.*"
+                       r"controls are \["):
         ex.set(tau9=1.0)
+    with pytest.raises(ValueError, match=r"'eps1' is a parameter of the loop "
+                       r"without a slider; pass it to explore\(params="):
+        ex.set(eps1=1.0)
+    with pytest.raises(ValueError, match=r"tau3 must be a real number; got "
+                       r"'abc'"):
+        ex.set(tau3='abc')
+    assert ex.redraws == count + 1
 
 
 def test_reset_restores_the_paper_values(ex):
@@ -212,7 +262,8 @@ def test_python_fallback_when_the_compiled_engine_raises(monkeypatch):
     monkeypatch.setattr(explore_module, 'simulate', fake)
     monkeypatch.setattr(explore_module, 'available_engine',
                         lambda preferred='auto': 'numba')
-    ex = Explorer(1)
+    # 2 s of Case 1: two runs on the python engine
+    ex = Explorer(dataclasses.replace(ac.paper_case(1), t_final=2.0))
     assert ex.engine == 'python' and ex.message is None
     assert 'cannot compile' in ex.engine_note
     assert calls == ['numba', 'python']
@@ -230,7 +281,7 @@ def test_available_engine(monkeypatch):
 
 @pytest.mark.parametrize("number", [2, 3])
 def test_other_cases(number):
-    ex = Explorer(number, engine='python')
+    ex = Explorer(number, engine=ENGINE)
     case = ac.paper_case(number)
     assert ex.message is None and ex.response.success
     assert ex.controls['horizon'].value == case.t_final
@@ -254,3 +305,127 @@ def test_slider_ranges_hold_the_value():
 def test_bad_step():
     with pytest.raises(ValueError, match="step"):
         Explorer(1, step=5.0)
+
+
+# -- parameters given programmatically ----------------------------------------
+
+def test_params_with_an_unknown_key_are_refused_before_any_widget(
+        monkeypatch):
+    """A misspelt key is a ValueError naming it, the closest keys and
+    adsc_control.PARAMETERS, raised before a widget is built or a run
+    made."""
+    def no_widgets(*args, **kwargs):
+        raise AssertionError("a widget was built")
+
+    monkeypatch.setattr(explore_module, '_checked_slider', no_widgets,
+                        raising=False)
+    monkeypatch.setattr(explore_module, 'simulate', no_widgets)
+    with pytest.raises(ValueError, match=r"params has unknown key 'tau_3' "
+                       r"\(closest: 'tau3', 'tau2'.*adsc_control\."
+                       r"PARAMETERS"):
+        explore(1, params={'tau_3': 0.05})
+    with pytest.raises(ValueError, match=r"unknown keys 'cc1' \(closest: "
+                       r"'c1'.*; 'rho'"):
+        Explorer(1, params={'cc1': 2.0, 'rho': 0.3})   # no ρ in Case 1
+    with pytest.raises(ValueError, match=r"params\['c1'\] must be finite; "
+                       r"got nan"):
+        Explorer(1, params={'c1': math.nan})
+    with pytest.raises(TypeError, match="params must be a dict"):
+        Explorer(1, params=[('c1', 2.0)])
+
+
+def test_params_start_the_sliders_and_reach_the_run():
+    ex = Explorer(1, engine=ENGINE, step=0.1,
+                  params={'tau3': 0.04, 'eps1': 1.0})
+    assert ex.controls['tau3'].value == pytest.approx(0.04)
+    lo, hi, _ = slider_range('tau3', 0.04)      # laid around the value
+    assert ex.controls['tau3'].bounds == (lo, hi)
+    p = ex.params()
+    assert p['tau3'] == pytest.approx(0.04) and p['eps1'] == 1.0
+    assert ex.response.params['eps1'] == 1.0
+    np.testing.assert_array_equal(plotted(ex, 'e')[1],
+                                  direct(ex).outputs['e'])
+    count = ex.redraws
+    ex.reset()                       # back to the starting values: no run
+    assert ex.redraws == count and ex.controls['tau3'].value == \
+        pytest.approx(0.04)
+
+
+# -- values typed, clamped or refused -----------------------------------------
+
+def test_a_typed_value_beyond_the_range_is_clamped_with_a_note(ex):
+    assert ex.notice is None
+    count = ex.redraws
+    ex.entries['c1'].value = '1000'             # typed into the entry
+    assert ex.controls['c1'].value == pytest.approx(27.0)   # the slider's max
+    assert ex.redraws == count + 1 and ex.params()['c1'] == pytest.approx(27)
+    assert ex.entries['c1'].value == '27'
+    note = "c1 = 1000 is above the range of its slider, [0.27, 27]: " \
+        "clamped to 27"
+    assert ex.notice == note and note in ex.status.value
+    # the same from Python, already at 27: the note again, no new run
+    ex.status.value = ''
+    ex.controls['c1'].value = 1000.0
+    assert ex.notice == note and note in ex.status.value
+    ex.set(c1=-5.0)
+    assert ex.controls['c1'].value == pytest.approx(0.27)
+    assert ex.redraws == count + 2
+    assert ex.notice == ("c1 = -5 is below the range of its slider, "
+                         "[0.27, 27]: clamped to 0.27")
+    ex.reset()                                  # a value as given: no note
+    assert ex.notice is None and 'Note.' not in ex.status.value
+
+
+def test_nan_is_refused_with_a_note_and_no_run(ex, monkeypatch):
+    response, count = ex.response, ex.redraws
+    runs = []
+    monkeypatch.setattr(explore_module, 'simulate',
+                        lambda *a, **k: runs.append(k) or None)
+    refused = ("tau3 = nan is not a number: refused; tau3 stays 0.02 and "
+               "the loop was not rerun")
+    ex.entries['tau3'].value = 'nan'
+    assert ex.notice == refused and refused in ex.status.value
+    assert ex.entries['tau3'].value == '0.02'
+    ex.notice = None
+    ex.controls['tau3'].value = math.nan
+    assert ex.notice == refused
+    ex.notice = None
+    ex.set(tau3=math.nan)
+    assert ex.notice == refused
+    ex.entries['tau3'].value = 'fast'
+    assert ex.notice == ("tau3 = 'fast' is not a number: refused; tau3 stays "
+                         "0.02 and the loop was not rerun")
+    assert ex.controls['tau3'].value == pytest.approx(0.02)
+    assert runs == [] and ex.redraws == count and ex.response is response
+    assert ex.message is None and ex.metrics['success']
+
+
+# -- figures of merit ---------------------------------------------------------
+
+def shown(ex):
+    """peak |u| and the δ̂ range as the status line prints them."""
+    found = re.search(r"peak \|u\| (\S+); δ̂ in \[(\S+), (\S+)\]",
+                      ex.status.value)
+    return float(found[1]), (float(found[2]), float(found[3]))
+
+
+@pytest.mark.parametrize("step", [0.02, 0.1])
+def test_figures_are_those_of_paper_case_simulate(ex, paper_run, step):
+    """Converged and from the solver's steps, so independent of the output
+    step: within 1 % of case_metrics(paper_case(1).simulate()), whose
+    output step is 0.01 s (peak |u| about 14 700 and δ̂ down to -0.026
+    there; at solve_ivp's default tolerances and 1001 output points the
+    explorer showed 1 506 and -0.00076)."""
+    if step != ex.step:
+        ex = Explorer(1, engine=ENGINE, step=step)
+    assert plotted(ex, 'u')[0].size == round(20 / step) + 1
+    ref = case_metrics(paper_run)
+    m = ex.metrics
+    assert m['peak_abs_u'] == pytest.approx(ref['peak_abs_u'], rel=0.01)
+    assert m['delta_hat_range'] == pytest.approx(ref['delta_hat_range'],
+                                                 rel=0.01)
+    peak, (lo, hi) = shown(ex)
+    assert peak == pytest.approx(ref['peak_abs_u'], rel=0.01)
+    assert (lo, hi) == pytest.approx(ref['delta_hat_range'], rel=0.01)
+    assert m['steps'] and ref['steps'] and "accepted steps" in \
+        ex.status.value

@@ -35,7 +35,7 @@ def test_fault_onset_anywhere(t1):
     np.testing.assert_array_equal(resp.time, t)
     np.testing.assert_array_equal(times, t)
     np.testing.assert_array_equal(resp.outputs, outputs)
-    fast = case.simulate(timepts=t)                  # one-pass default
+    fast = ac.simulate(case.closed_loop, t, case.initial_state)  # one pass
     assert np.abs(fast.outputs - resp.outputs).max() <= 1e-9
     rho = resp.outputs[resp.output_labels.index('rho')]
     np.testing.assert_array_equal(rho == 1.0, t < t1)

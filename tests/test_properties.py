@@ -76,8 +76,16 @@ def test_filter_exact_step_response(tau, psi, y0):
 
 
 def test_closed_loop_is_bit_for_bit_repeatable():
-    runs = [ac.paper_case(1, t_final=6.0).simulate() for _ in range(2)]
-    runs.append(ac.paper_case(1, t_final=6.0).simulate(fast=False))
-    for other in runs[1:]:
-        np.testing.assert_array_equal(runs[0].outputs, other.outputs)
-        np.testing.assert_array_equal(runs[0].states, other.states)
+    python = [ac.paper_case(1, t_final=6.0).simulate(engine='python',
+                                                      tolerance='scipy')
+              for _ in range(2)]
+    python.append(ac.paper_case(1, t_final=6.0).simulate(fast=False,
+                                                         tolerance='scipy'))
+    numba = [ac.paper_case(1, t_final=6.0).simulate(engine='numba')
+             for _ in range(2)]
+    for runs in (python, numba):
+        for other in runs[1:]:
+            np.testing.assert_array_equal(runs[0].outputs, other.outputs)
+            np.testing.assert_array_equal(runs[0].states, other.states)
+            np.testing.assert_array_equal(runs[0].steps.outputs,
+                                          other.steps.outputs)

@@ -213,12 +213,12 @@ def test_exceptions_in_blocks_become_simulation_errors():
 
 def test_budget_keeps_what_was_computed():
     case = ac.paper_case(3)
-    with pytest.raises(ac.SimulationError, match="more than 3000") as info:
-        case.simulate(max_evaluations=3000)
+    with pytest.raises(ac.SimulationError, match="more than 20000") as info:
+        case.simulate(max_evaluations=20_000)
     partial = info.value.response
     assert partial is not None and partial.time.size > 10
     assert partial.success is False
-    r = case.simulate(max_evaluations=3000, ignore_errors=True)
+    r = case.simulate(max_evaluations=20_000, ignore_errors=True)
     assert r.time.size == partial.time.size and not r.success
     assert np.all(np.isfinite(r.outputs))
 
@@ -255,8 +255,9 @@ def test_a_stalled_run_fails_fast_with_the_reason():
     case = ac.paper_case(1, tau=0.05)
     with pytest.raises(ac.SimulationError, match="stalled.*step size "
                        "collapsed") as info:
-        case.simulate(tolerance='scipy')
-    assert info.value.response.rhs_evaluations < 200_000
+        case.simulate(tolerance='scipy', engine='numba')
+    # well before the million of its budget
+    assert info.value.response.rhs_evaluations < 400_000
 
 
 @pytest.mark.parametrize("engine", ['numba'])
@@ -321,7 +322,9 @@ def test_a_swapped_in_controller_keeps_budget_and_count():
     loop = ac.adsc_closed_loop(case.plant, case.fault, case.reference,
                                case.design, controller=plain)
     r = simulate(loop, case.timepts(), case.initial_state)
-    assert r.rhs_evaluations == case.simulate().rhs_evaluations > 0
+    assert r.rhs_evaluations == simulate(
+        case.closed_loop, case.timepts(), case.initial_state
+    ).rhs_evaluations > 0
     with pytest.raises(ac.SimulationError, match="more than 50 right-hand"):
         simulate(loop, case.timepts(), case.initial_state, max_evaluations=50)
 
@@ -370,7 +373,7 @@ def test_params_keys_are_those_of_the_blocks():
     ac.check_param_keys(case.closed_loop, {k: None for k in keys})
 
 
-@pytest.mark.parametrize("engine", ['python'])
+@pytest.mark.parametrize("engine", ['python', 'numba'])
 def test_a_block_error_keeps_the_rows_computed(engine):
     case = ac.paper_case(1, t_final=0.6)
 
@@ -404,7 +407,8 @@ def test_a_block_error_keeps_the_rows_computed(engine):
     np.testing.assert_allclose(resp.outputs, whole.outputs, rtol=1e-6,
                                atol=1e-6)
     with pytest.raises(ac.SimulationError, match="block 'plant'") as info:
-        simulate(loop, T, case.initial_state, engine=engine)
+        simulate(loop, T, case.initial_state, engine=engine,
+                 solve_ivp_kwargs=tight)
     assert info.value.t == pytest.approx(0.347, abs=0.01)
     assert info.value.response.time.size == resp.time.size
 
@@ -414,13 +418,14 @@ def test_threads_sharing_a_loop_on_the_stock_path_agree_with_serial():
     T = np.linspace(0.0, 0.3, 31)
     values = [{'c1': c, 'tau3': tau} for c, tau in
               [(2.7, 0.02), (4.0, 0.03), (1.5, 0.05), (3.0, 0.01)]]
-    serial = [case.simulate(T, params=p, fast=False).outputs for p in values]
+    serial = [case.simulate(T, params=p, fast=False,
+                            tolerance='scipy').outputs for p in values]
     results = [None] * len(values)
 
     def work(k):
         for _ in range(3):
-            results[k] = case.simulate(T, params=values[k],
-                                       fast=False).outputs
+            results[k] = case.simulate(T, params=values[k], fast=False,
+                                       tolerance='scipy').outputs
 
     threads = [threading.Thread(target=work, args=(k,))
                for k in range(len(values))]

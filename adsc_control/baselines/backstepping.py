@@ -19,9 +19,12 @@ with n (the "explosion of complexity" that DSC avoids, the paper's
 motivation). `complexity_table` measures it.
 
 The derivation is done once with sympy, common subexpressions are
-eliminated and the law is generated as Python source into the block
-(`adsc_control.baselines.codegen`); the block is python-only (no
-`Kernel`), and pickles by that source.
+eliminated and the law is generated twice from the same eliminated
+expressions (`adsc_control.baselines.codegen`): as Python source into
+the block, which pickles by it, and as the block's numba `Kernel`
+(written to the engine's cache directory when ``engine='numba'`` first
+asks for it). `complexity_table` (`adsc_control.baselines.complexity`)
+measures the explosion.
 """
 
 import dataclasses
@@ -31,16 +34,16 @@ from functools import partial
 import sympy as sp
 
 from .._validate import positive_float, sequence, finite_float
-from ..blocks import Block, surface_name, virtual_name, x_name
+from ..blocks import Block, Kernel, surface_name, virtual_name, x_name
 from ..plant import strict_feedback_plant
-from ..reference import reference_signal
 from ._common import positive_int, reference_derivative_name
-from .codegen import GeneratedFunction, generate
+from .codegen import (GeneratedBlock, GeneratedFunction, count_ops,
+                      eliminate, function_source, generate, kernel_module,
+                      kernel_source)
 
 __all__ = ['StrictFeedbackModel', 'strict_feedback_model', 'chain_model',
            'BacksteppingLaw', 'backstepping_law', 'backstepping_controller',
-           'reference_derivatives', 'sympy_reference', 'dsc_law_expression',
-           'ComplexityTable', 'complexity_table', 'T']
+           'reference_derivatives', 'sympy_reference', 'T']
 
 #: The time symbol of references given as sympy expressions.
 T = sp.Symbol('t', real=True)
@@ -191,6 +194,10 @@ class BacksteppingLaw:
         Returns (z_1..z_n, α_1..α_n) at the arguments.
     derive_seconds, generate_seconds : float
         Time of the symbolic derivation and of the code generation.
+    kernel : str
+        The source of the numba output kernel: the same eliminated
+        expressions as `function`, read from the block's input and
+        parameters, written as the block's outputs.
     """
 
     model: StrictFeedbackModel
@@ -201,6 +208,7 @@ class BacksteppingLaw:
     function: GeneratedFunction
     derive_seconds: float
     generate_seconds: float
+    kernel: str = ''
 
     @property
     def n(self):
@@ -227,21 +235,26 @@ def _derive(model):
     alpha = [-c[0] * z[0] - f[0] + yd[1]]
     for i in range(2, n + 1):
         a = alpha[-1]
-        da = sum(sp.diff(a, x[j]) * (x[j + 1] + f[j]) for j in range(i - 1))
-        da += sum(sp.diff(a, yd[k]) * yd[k + 1] for k in range(i))
+        # one Add of all the terms: summing them one by one re-flattens
+        # a growing Add each time (the same expression, slower)
+        terms = [sp.diff(a, x[j]) * (x[j + 1] + f[j]) for j in range(i - 1)]
+        terms += [sp.diff(a, yd[k]) * yd[k + 1] for k in range(i)]
+        da = sp.Add(*terms)
         z.append(x[i - 1] - a)
         alpha.append(-c[i - 1] * z[-1] - z[-2] - f[i - 1] + da)
     u = alpha[-1] / b0
     return tuple(z), tuple(alpha), u, tuple(x) + tuple(yd) + tuple(c) + (b0,)
 
 
-def backstepping_law(model):
+def backstepping_law(model, count=False):
     """Derive the backstepping law of `model` and generate its code.
 
     Parameters
     ----------
     model : StrictFeedbackModel
         From `strict_feedback_model` or `chain_model`.
+    count : bool, optional
+        Count the operations of the eliminated code (``function.ops``).
 
     Returns
     -------
@@ -260,10 +273,29 @@ def backstepping_law(model):
     start = timeit.default_timer()
     z, alpha, u, args = _derive(model)
     derived = timeit.default_timer() - start
-    fn = generate(f'backstepping{model.n}', args, list(z) + list(alpha))
+    n = model.n
+    name = f'backstepping{n}'
+    start = timeit.default_timer()
+    eliminated = eliminate(args, list(z) + list(alpha))
+    source = function_source(name, eliminated)
+    # the kernel: arguments from u = (x_1..x_n, y_d..y_d^(n)) and
+    # p = (c_1..c_n, b0); outputs as `_bs_output`
+    sources = ([f'u[{k}]' for k in range(2 * n + 1)]
+               + [f'p[{k}]' for k in range(n + 1)])
+    tail = ([f'y[{k}] = r{k}' for k in range(2 * n - 1)]
+            + [f'y[{2 * n - 1}] = -r{2 * n - 1}',
+               f'y[{2 * n}] = r{2 * n - 1} / b0',
+               f'y[{2 * n + 1}] = 1.0 / b0'])
+    kernel = kernel_source(
+        f'{name}_kernel_output', eliminated, sources, tail,
+        doc=f'z_1..z_{n}, alpha_1..alpha_{n - 1}, -alpha_{n}, '
+            f'u = alpha_{n} / b0, 1 / b0: backstepping of order {n}.')
+    fn = GeneratedFunction(name, eliminated[0], source,
+                           seconds=timeit.default_timer() - start,
+                           ops=count_ops(eliminated[3]) if count else None)
     return BacksteppingLaw(model=model, z=z, alpha=alpha, u=u, args=args,
                            function=fn, derive_seconds=derived,
-                           generate_seconds=fn.seconds)
+                           generate_seconds=fn.seconds, kernel=kernel)
 
 
 def _bs_output(t, x, u, params, *, law, n, keys):
@@ -273,6 +305,18 @@ def _bs_output(t, x, u, params, *, law, n, keys):
     z, alpha = list(values[:n]), list(values[n:])
     an = alpha[-1]
     return z + alpha[:-1] + [-an, an / b0, 1.0 / b0]
+
+
+def _bs_pack(params, *, keys):
+    # p = [c_1..c_n, b0]
+    return [params[k] for k in keys] + [params['b0']]
+
+
+def _generated_kernel(source, name, pack=None):
+    """The `Kernel` of a stateless block whose output kernel is the
+    generated function `name` of `source`."""
+    module = kernel_module(source)
+    return Kernel(getattr(module, name), None, pack)
 
 
 def _bs_validate(params, *, keys):
@@ -319,9 +363,10 @@ def backstepping_controller(law, c, **kwargs):
 
     Returns
     -------
-    Block
+    GeneratedBlock
         Parameters ``c1..cn`` and ``b0`` (the model's b), read at call
-        time. Python only (no compiled kernel).
+        time (data for the kernel too). Its kernel is the law generated
+        for numba from the same eliminated expressions.
 
     Examples
     --------
@@ -348,15 +393,51 @@ def backstepping_controller(law, c, **kwargs):
                       + ['alpha', 'u', 'delta_hat'])
     kwargs['params'] = {**dict(zip(keys, c)), 'b0': law.model.b,
                         **kwargs.get('params', {})}
-    return Block(None, partial(_bs_output, law=law.function, n=n, keys=keys),
-                 feedthrough=True, validate=partial(_bs_validate, keys=keys),
-                 **kwargs)
+    factory = partial(_generated_kernel, law.kernel,
+                      f'backstepping{n}_kernel_output',
+                      partial(_bs_pack, keys=keys))
+    return GeneratedBlock(
+        None, partial(_bs_output, law=law.function, n=n, keys=keys),
+        kernel_factory=factory, feedthrough=True,
+        validate=partial(_bs_validate, keys=keys), **kwargs)
 
 
 # -- the reference's derivatives ----------------------------------------------
 
 def _derivatives_output(t, x, u, params, *, funcs):
     return [fn(t) for fn in funcs]
+
+
+def _derivatives_kernel_output(t, x, u, p, c, w, y):
+    """The values c of the block's functions of t, as its outputs."""
+    for k in range(y.size):
+        y[k] = c[k]
+
+
+def _time_block(exprs, names, **kwargs):
+    """A source block of sympy expressions of t, outputs `names`.
+
+    Python callbacks and numba kernel from the same eliminated
+    expressions (one generated function per output in Python).
+    """
+    funcs = tuple(generate(name, [T], e) for name, e in zip(names, exprs))
+    fname = f"{'_'.join(names)}_kernel_output"
+    source = kernel_source(fname, eliminate([T], list(exprs)), ['t'],
+                           [f'y[{k}] = r{k}' for k in range(len(exprs))],
+                           doc=f"{', '.join(names)} at time t.")
+    kwargs.setdefault('inputs', 0)
+    kwargs.setdefault('outputs', list(names))
+    return GeneratedBlock(None, partial(_derivatives_output, funcs=funcs),
+                          kernel_factory=partial(_generated_kernel, source,
+                                                 fname),
+                          feedthrough=False, **kwargs)
+
+
+def _in_t(name, yd):
+    extra = sorted(str(s) for s in yd.free_symbols if s != T)
+    if extra:
+        raise ValueError(f"{name} must be an expression in t only; got "
+                         f"{yd!r}, which has {extra}")
 
 
 def reference_derivatives(yd, order, **kwargs):
@@ -369,7 +450,9 @@ def reference_derivatives(yd, order, **kwargs):
     ----------
     yd : sympy.Expr or sequence of callables
         y_d as an expression in `T` (the symbol ``t``), differentiated
-        here; or the functions d²y_d/dt² .. d^order y_d/dt^order of t.
+        here (its kernel is generated); or the functions d²y_d/dt² ..
+        d^order y_d/dt^order of t (for ``engine='numba'`` they must be
+        plain functions numba compiles).
     order : int
         Highest derivative, >= 2 (the plant's order n).
     **kwargs
@@ -387,14 +470,13 @@ def reference_derivatives(yd, order, **kwargs):
     (['d2yd', 'd3yd'], [-0.0, -1.0])
     """
     order = positive_int("order", order, minimum=2)
+    kwargs.setdefault('name', 'reference_derivatives')
+    names = [reference_derivative_name(k) for k in range(2, order + 1)]
     if isinstance(yd, sp.Basic):
-        extra = sorted(str(s) for s in yd.free_symbols if s != T)
-        if extra:
-            raise ValueError(f"yd must be an expression in t only; got {yd!r}"
-                             f", which has {extra}")
-        funcs = tuple(generate(f'd{k}yd', [T], sp.diff(yd, T, k))
-                      for k in range(2, order + 1))
-    elif isinstance(yd, (list, tuple)):
+        _in_t("yd", yd)
+        return _time_block([sp.diff(yd, T, k) for k in range(2, order + 1)],
+                           names, **kwargs)
+    if isinstance(yd, (list, tuple)):
         if len(yd) != order - 1:
             raise ValueError(f"yd must hold the {order - 1} functions "
                              f"d2yd..d{order}yd; got {len(yd)}")
@@ -405,22 +487,24 @@ def reference_derivatives(yd, order, **kwargs):
     else:
         raise TypeError(f"yd must be a sympy expression in t or a sequence "
                         f"of callables; got {yd!r}")
-    kwargs.setdefault('name', 'reference_derivatives')
     kwargs.setdefault('inputs', 0)
-    kwargs.setdefault('outputs', [reference_derivative_name(k)
-                                  for k in range(2, order + 1)])
+    kwargs.setdefault('outputs', names)
     return Block(None, partial(_derivatives_output, funcs=funcs),
-                 feedthrough=False, **kwargs)
+                 feedthrough=False,
+                 kernel=Kernel(_derivatives_kernel_output,
+                               calls=tuple((fn, 't') for fn in funcs)),
+                 **kwargs)
 
 
 def sympy_reference(yd, order):
     """The reference blocks of one sympy expression of t.
 
-    `reference_signal` and `reference_derivatives` of `yd`.
+    y_d, dy_d/dt as the diagram's reference block (as
+    `reference_signal` makes it, with a generated kernel) and
+    `reference_derivatives` of `yd`.
 
-    Returns ``(reference, derivatives)``: y_d, dy_d/dt as the diagram's
-    reference block and d²y_d/dt²..d^order y_d as a block for `extra`
-    (None when order < 2).
+    Returns ``(reference, derivatives)``: the reference block and
+    d²y_d/dt²..d^order y_d as a block for `extra` (None when order < 2).
 
     Examples
     --------
@@ -431,196 +515,14 @@ def sympy_reference(yd, order):
     if not isinstance(yd, sp.Basic):
         raise TypeError(f"yd must be a sympy expression in t; got {yd!r}")
     order = positive_int("order", order)
-    ref = reference_signal(generate('yd', [T], yd),
-                           generate('dyd', [T], sp.diff(yd, T)))
+    _in_t("yd", yd)
+    ref = _time_block([yd, sp.diff(yd, T)], ['yd', 'dyd'], name='reference')
     return ref, (reference_derivatives(yd, order) if order >= 2 else None)
 
 
-# -- the DSC law, symbolically, for comparison --------------------------------
-
-def dsc_law_expression(n):
-    """The paper's law u (15), (29), (40)-(41) in sympy.
-
-    In the symbols of the controller's inputs (``x1..xn``, ``yd``,
-    ``dyd``, ``y2d..ynd``, ``f1_hat..fn_hat``), its state ``delta_hat``
-    and its gains (``c1..cn``, ``eps1..``, ``mu``, ``vartheta``,
-    ``tau2..``, ``b0``). Every step uses the filter's dy_id/dt =
-    (ψ_id - y_id)/τ_i: nothing is differentiated.
-
-    Returns
-    -------
-    (u, args) : (sympy.Expr, tuple of sympy.Symbol)
-
-    Examples
-    --------
-    >>> u, args = dsc_law_expression(1)
-    >>> u * args[-1] / args[4]
-    -c1*(x1 - yd) + dyd - f1_hat - mu*tanh(mu*(x1 - yd)/vartheta)
-    """
-    n = positive_int("n", n)
-    x = sp.symbols(f'x1:{n + 1}', real=True)
-    yd, dyd = sp.symbols('yd dyd', real=True)
-    yf = sp.symbols([f'y{i}d' for i in range(2, n + 1)], real=True)
-    fh = sp.symbols([f'f{i}_hat' for i in range(1, n + 1)], real=True)
-    dh = sp.Symbol('delta_hat', real=True)
-    c = sp.symbols(f'c1:{n + 1}', positive=True)
-    eps = sp.symbols([f'eps{i}' for i in range(1, n)], positive=True)
-    tau = sp.symbols([f'tau{i}' for i in range(2, n + 1)], positive=True)
-    mu, vt = sp.symbols('mu vartheta', positive=True)
-    b0 = sp.Symbol('b0', real=True, nonzero=True)
-    S = [x[0] - yd]
-    dyref = dyd
-    for i in range(1, n):
-        psi = -fh[i - 1] - eps[i - 1] * sp.tanh(eps[i - 1] * S[-1] / vt) \
-            - c[i - 1] * S[-1] + dyref
-        if i > 1:
-            psi -= S[-2]
-        dyref = (psi - yf[i - 1]) / tau[i - 1]
-        S.append(x[i] - yf[i - 1])
-    alpha = fh[n - 1] + mu * sp.tanh(mu * S[-1] / vt) + c[n - 1] * S[-1] \
-        - dyref
-    if n > 1:
-        alpha += S[-2]
-    u = -dh * alpha / b0
-    args = (tuple(x) + (yd, dyd) + tuple(yf) + tuple(fh) + (dh,) + tuple(c)
-            + tuple(eps) + (mu, vt) + tuple(tau) + (b0,))
-    return u, args
-
-
-# -- the explosion of complexity, measured ------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class ComplexityTable:
-    """Size, generation time and cost of two laws, order by order.
-
-    Attributes
-    ----------
-    orders : tuple of int
-    rows : tuple of dict
-        One per (order, law): ``order``, ``law`` ('backstepping' or
-        'dsc'), ``ops`` (`sympy.count_ops` of u), ``generate_s`` (symbolic
-        derivation plus code generation, s), ``eval_us`` (one call of the
-        generated u, µs, best of `repeat`).
-    """
-
-    orders: tuple
-    rows: tuple
-
-    def column(self, law, key):
-        """One column of one law, in order of `orders`."""
-        return [r[key] for r in self.rows if r['law'] == law]
-
-    def growth(self, law):
-        """Ratios ops(n+1) / ops(n) of one law."""
-        ops = self.column(law, 'ops')
-        return [b / a for a, b in zip(ops[:-1], ops[1:])]
-
-    def format(self):
-        """The table as text, one line per order."""
-        head = (f"{'n':>3}  {'backstepping ops':>16} {'gen s':>8} "
-                f"{'eval us':>8}   {'DSC ops':>8} {'gen s':>8} "
-                f"{'eval us':>8}")
-        lines = [head]
-        bs = [r for r in self.rows if r['law'] == 'backstepping']
-        ds = [r for r in self.rows if r['law'] == 'dsc']
-        for a, b in zip(bs, ds):
-            lines.append(f"{a['order']:>3}  {a['ops']:>16} "
-                         f"{a['generate_s']:>8.3f} {a['eval_us']:>8.2f}   "
-                         f"{b['ops']:>8} {b['generate_s']:>8.3f} "
-                         f"{b['eval_us']:>8.2f}")
-        return "\n".join(lines)
-
-    def as_dict(self):
-        """The table as JSON-ready data."""
-        return dict(orders=list(self.orders), rows=[dict(r)
-                                                    for r in self.rows])
-
-    def figure(self):
-        """Size and cost per order, log scale (a matplotlib Figure)."""
-        import matplotlib.figure
-        from matplotlib.ticker import MaxNLocator
-        fig = matplotlib.figure.Figure(figsize=(10, 3.4),
-                                       layout='constrained')
-        axes = fig.subplots(1, 3)
-        for ax, key, label in zip(
-                axes, ('ops', 'generate_s', 'eval_us'),
-                ('size of u (sympy count_ops)', 'generation time (s)',
-                 'cost per evaluation (µs)')):
-            for law, style in (('backstepping', 'o-'), ('dsc', 's--')):
-                ax.semilogy(self.orders, self.column(law, key), style,
-                            label='backstepping' if law == 'backstepping'
-                            else 'DSC (paper)')
-            ax.set_xlabel('order n (dimensionless)')
-            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-            ax.set_ylabel(label)
-            ax.grid(True, which='both', alpha=0.3)
-        axes[0].legend()
-        fig.suptitle('Explosion of complexity: backstepping against DSC')
-        return fig
-
-
-def _eval_cost(fn, nargs, repeat):
-    args = [0.1 + 0.05 * k for k in range(nargs)]
-    call = partial(fn, *args)
-    number = 200
-    best = min(timeit.repeat(call, number=number, repeat=repeat))
-    return best / number * 1e6
-
-
-def complexity_table(orders=range(2, 8), model=chain_model, repeat=5):
-    """Measure the explosion of complexity against DSC.
-
-    For each order n: the size of the final control law u (sympy
-    `count_ops` of the expression tree), the time to generate it (the
-    symbolic derivation plus common-subexpression elimination and
-    compilation) and the cost of one evaluation of the generated code,
-    for backstepping of `model(n)` and for the paper's DSC law.
-
-    Parameters
-    ----------
-    orders : iterable of int, optional
-        Orders n >= 1 (default 2..7; n = 7 takes about 10 s).
-    model : callable, optional
-        ``model(n) -> StrictFeedbackModel`` (default `chain_model`, the
-        family of Case 1's plant (61)).
-    repeat : int, optional
-        Timing repeats; the best is kept (default 5).
-
-    Returns
-    -------
-    ComplexityTable
-
-    Examples
-    --------
-    >>> table = complexity_table(orders=[2, 3], repeat=1)
-    >>> table.column('backstepping', 'ops'), table.column('dsc', 'ops')
-    ([40, 152], [27, 41])
-    """
-    orders = tuple(positive_int("orders", n) for n in orders)
-    if not orders:
-        raise ValueError("orders must hold at least one order; got none")
-    if not callable(model):
-        raise TypeError(f"model must be a callable model(n) returning a "
-                        f"StrictFeedbackModel; got {model!r}")
-    repeat = positive_int("repeat", repeat)
-    rows = []
-    for n in orders:
-        m = model(n)
-        if not isinstance(m, StrictFeedbackModel) or m.n != n:
-            raise TypeError(f"model({n}) must return a StrictFeedbackModel "
-                            f"of order {n}; got {m!r}")
-        start = timeit.default_timer()
-        z, alpha, u, args = _derive(m)
-        fn = generate('u', args, u)
-        gen = timeit.default_timer() - start
-        rows.append(dict(order=n, law='backstepping',
-                         ops=int(sp.count_ops(u)), generate_s=gen,
-                         eval_us=_eval_cost(fn, len(args), repeat)))
-        start = timeit.default_timer()
-        u, args = dsc_law_expression(n)
-        fn = generate('u', args, u)
-        gen = timeit.default_timer() - start
-        rows.append(dict(order=n, law='dsc', ops=int(sp.count_ops(u)),
-                         generate_s=gen,
-                         eval_us=_eval_cost(fn, len(args), repeat)))
-    return ComplexityTable(orders=orders, rows=tuple(rows))
+def __getattr__(name):
+    # the complexity table moved to its own module; old imports still work
+    if name in ('dsc_law_expression', 'ComplexityTable', 'complexity_table'):
+        from . import complexity
+        return getattr(complexity, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

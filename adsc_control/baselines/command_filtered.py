@@ -23,14 +23,16 @@ paper's, so that the comparison changes only the way virtual controls
 are differentiated. Farrell's filter also limits magnitude and rate;
 the virtual controls are unconstrained here, so the limits are left out.
 
-The blocks are python-only (no compiled `Kernel`).
+Both blocks have numba kernels (``engine='numba'``), written beside their
+Python callbacks, the same equations in the same order.
 """
 
 import math
 from functools import partial
 
 from .._validate import positive_float
-from ..blocks import Block, Memo, filtered_name, param_name, virtual_name
+from ..blocks import (Block, Kernel, Memo, filtered_name, param_name,
+                      virtual_name)
 from ._common import (check_law_params, compensator_name, dsc_inputs,
                       dsc_outputs, fhat_positions, filtered_rate_name,
                       law_keys, own_params, read_gains, require_design,
@@ -50,6 +52,23 @@ def _filter_update(t, x, u, params, *, omega, zeta):
 
 def _filter_output(t, x, u, params):
     return [x[0], x[1]]
+
+
+def _filter_kernel_update(t, x, u, p, c, w, dx):
+    """d²x^c/dt² = -2 ζ ω dx^c/dt - ω² (x^c - x^0); p = [ω, ζ]."""
+    wn, z = p[0], p[1]
+    dx[0] = x[1]
+    dx[1] = -2.0 * z * wn * x[1] - wn * wn * (x[0] - u[0])
+
+
+def _filter_kernel_output(t, x, u, p, c, w, y):
+    """x^c and dx^c/dt."""
+    y[0] = x[0]
+    y[1] = x[1]
+
+
+def _filter_pack(params, *, omega, zeta):
+    return [params[omega], params[zeta]]
 
 
 def _filter_validate(params, *, omega, zeta):
@@ -115,6 +134,8 @@ def command_filter(omega, zeta=0.9, index=2, **kwargs):
                         **kwargs.get('params', {})}
     return Block(partial(_filter_update, **keys), _filter_output,
                  feedthrough=False, validate=partial(_filter_validate, **keys),
+                 kernel=Kernel(_filter_kernel_output, _filter_kernel_update,
+                               partial(_filter_pack, **keys)),
                  **kwargs)
 
 
@@ -182,6 +203,71 @@ def _cfb_output(t, x, u, params, **static):
     return v + alphas + [an, -dh * an / b0, dh]
 
 
+# -- kernel (engine='numba') --------------------------------------------------
+#
+# p = [n, where f̂_1..f̂_n sit in u (-1: none), c_1..c_n, ε_1..ε_(n-1), μ, ϑ,
+#      π, b0];  w = [v_1..v_n, α_1..α_(n-1), α_n]
+# u = [x_1..x_n, y_d, dy_d, x_2^c..x_n^c, dx_2^c..dx_n^c, f̂...]
+
+def _cfb_kernel_output(t, x, u, p, c, w, y):
+    """v_1..v_n, α_1..α_(n-1), α_n, u = -δ̂ α_n / b0, δ̂ (as `_cfb_law`)."""
+    n = int(p[0])
+    at, gain = p[1:1 + n], p[1 + n:1 + 2 * n]
+    eps = p[1 + 2 * n:3 * n]
+    mu, vt, b0 = p[3 * n], p[3 * n + 1], p[3 * n + 3]
+    v, alphas = w[:n], w[n:2 * n - 1]
+    for i in range(n):      # x̃_i = x_i - x_i^c, v_i = x̃_i - ξ_i (ξ_n = 0)
+        xc = u[n] if i == 0 else u[n + 1 + i]
+        xi = x[i] if i < n - 1 else 0.0
+        v[i] = (u[i] - xc) - xi
+    for i in range(n - 1):
+        xc = u[n] if i == 0 else u[n + 1 + i]
+        dxc = u[n + 1] if i == 0 else u[2 * n + i]
+        fh = 0.0 if at[i] < 0 else u[int(at[i])]
+        e = eps[i]
+        a = -gain[i] * (u[i] - xc) - fh - e * math.tanh(e * v[i] / vt) \
+            + dxc
+        if i > 0:
+            a -= v[i - 1]
+        alphas[i] = a
+    xc = u[n] if n == 1 else u[2 * n]
+    dxc = u[n + 1] if n == 1 else u[3 * n - 1]
+    fh = 0.0 if at[n - 1] < 0 else u[int(at[n - 1])]
+    an = fh + mu * math.tanh(mu * v[n - 1] / vt) \
+        + gain[n - 1] * (u[n - 1] - xc) - dxc
+    if n > 1:
+        an += v[n - 2]
+    w[2 * n - 1] = an
+    for k in range(2 * n):
+        y[k] = w[k]
+    dh = x[n - 1]
+    y[2 * n] = -dh * an / b0
+    y[2 * n + 1] = dh
+
+
+def _cfb_kernel_update(t, x, u, p, c, w, dx):
+    """dξ_i/dt, then dδ̂/dt = v_n α_n - π δ̂ (43); v, α from the output."""
+    n = int(p[0])
+    gain = p[1 + n:1 + 2 * n]
+    for i in range(n - 1):
+        xc_next = u[n + 2 + i]                  # x_(i+2)^c
+        d = -gain[i] * x[i] + (xc_next - w[n + i])
+        if i + 1 < n - 1:
+            d += x[i + 1]
+        dx[i] = d
+    dx[n - 1] = w[n - 1] * w[2 * n - 1] - p[3 * n + 2] * x[n - 1]
+
+
+def _cfb_pack(params, *, n, fhat_at, keys):
+    c, eps, _tau, rest = keys
+    return ([n] + [-1 if k is None else k for k in fhat_at]
+            + [params[k] for k in list(c) + list(eps) + list(rest)])
+
+
+def _cfb_scratch(params, *, n):
+    return 2 * n
+
+
 def command_filtered_controller(design, **kwargs):
     """Command-filtered backstepping (Farrell et al. 2009) as a block.
 
@@ -218,7 +304,7 @@ def command_filtered_controller(design, **kwargs):
     Returns
     -------
     Block
-        Python only (no compiled kernel).
+        With a numba kernel.
 
     Examples
     --------
@@ -242,7 +328,11 @@ def command_filtered_controller(design, **kwargs):
                       + ['delta_hat'])
     kwargs['params'] = {**own_params(design, keys),
                         **kwargs.get('params', {})}
+    shape = dict(n=n, fhat_at=static['fhat_at'], keys=keys)
     return Block(partial(_cfb_update, **static),
                  partial(_cfb_output, **static), feedthrough=True,
                  validate=partial(check_law_params, keys=keys),
+                 kernel=Kernel(_cfb_kernel_output, _cfb_kernel_update,
+                               partial(_cfb_pack, **shape),
+                               scratch=partial(_cfb_scratch, n=n)),
                  **kwargs)

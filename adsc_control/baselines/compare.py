@@ -1,14 +1,33 @@
 """Run several controllers on one case and tabulate what they do.
 
-A `Contender` is a controller with the blocks it brings (its filters,
-approximators, extra sources) and its initial estimates; the factories
-below make one per baseline. `compare` wires each into the same diagram
+`compare` wires each `Contender` into the same diagram
 (`adsc_closed_loop`) with the same plant, fault and reference, simulates
 them over the same time grid and returns a `Comparison`: a table (max|e|
-and RMS e per window, peak |u|, control energy ∫u² dt, right-hand-side
-evaluations, cost per evaluation) and an overlay figure of e and u.
-The tracking error is always e = y - y_d (the controllers' own ``S1``
-may be a compensated error).
+and RMS e per window, peak |u|, control energy ∫u² dt, the range of δ̂,
+right-hand-side evaluations, cost per evaluation) and an overlay figure
+of e and u. The tracking error is always e = y - y_d (the controllers'
+own ``S1`` may be a compensated error).
+
+Every figure is converged by default:
+
+- the solver runs at rtol 1e-6, atol 1e-9 (``tolerance='converged'``),
+  where the figures of Case 1's comparison are within 1 % of their
+  values at rtol 1e-10; ``tolerance='scipy'`` is solve_ivp's own
+  defaults (rtol 1e-3, atol 1e-6), the look of the first version of
+  this table, whose figures are not converged;
+- the figures are taken on a fine grid (``fine=True``): every
+  `FINE_STEP` = 1 ms, and from 0.1 µs to 50 ms on points 1 % apart,
+  where the laws peak (the paper's |u| peaks at 0.4 ms, at 14 750: the
+  0.01 s output grid sees 2 400 of it); the responses kept for the
+  figure are on the output grid. ``fine=False`` takes them on the
+  output grid, as the first version did.
+
+The runs use ``engine='numba'`` where every block of every contender has
+a kernel (all the baselines do), else ``engine='python'``.
+
+The contenders and the rules that match them to the paper's law are in
+`adsc_control.baselines.contenders`, Case 1's comparison in
+`adsc_control.baselines.case1`.
 """
 
 import dataclasses
@@ -16,196 +35,58 @@ import math
 import time
 
 import numpy as np
-import sympy as sp
 
 from .._validate import finite_float, positive_float, sequence
-from ..blocks import theta_name, x_name
-from ..closed_loop import adsc_closed_loop, state_vector
-from ..design import ADSCDesign, default_design
-from ..simulation import simulate
-from ._common import require_design
-from .backstepping import (BacksteppingLaw, T,
-                           backstepping_controller, backstepping_law,
-                           chain_model, reference_derivatives)
-from .command_filtered import command_filtered_controller, command_filters
-from .no_compensation import no_compensation_controller
-from .projection import (ProjectionOptions, projection_approximators,
-                         projection_controller, projection_options)
-from .saturation import saturation_aware_controller
+from ..blocks import x_name
+from ..simulation import SimulationResponse, simulate
+from .contenders import (DEFAULT_OMEGA, Contender, backstepping_contender,
+                         command_filtered_contender, filter_bandwidth,
+                         has_kernels, matched_backstepping_gains,
+                         matched_omega, no_compensation_contender,
+                         paper_contender, projection_contender,
+                         saturation_aware_contender)
 
 __all__ = ['Contender', 'Comparison', 'compare', 'compare_case',
            'paper_contender', 'backstepping_contender',
            'command_filtered_contender', 'no_compensation_contender',
            'projection_contender', 'saturation_aware_contender',
-           'case1_contenders', 'case1_scenarios', 'DEFAULT_OMEGA',
-           'CASE1_KEYS']
+           'matched_backstepping_gains', 'filter_bandwidth', 'matched_omega',
+           'DEFAULT_OMEGA', 'TOLERANCES', 'FINE_STEP', 'has_kernels',
+           'case1_contenders', 'case1_scenarios', 'CASE1_KEYS']
 
-#: Command-filter frequency of `command_filtered_contender` (rad/s): the
-#: lowest of 50, 100, 200, 300 at which Case 1 has max|e| <= 0.05 on
-#: [2, 20] s (0.105, 0.066, 0.052, 0.048).
-DEFAULT_OMEGA = 300.0
+#: Solver tolerances of `compare` by name: ``'converged'`` (the default;
+#: figures within 1 % of rtol 1e-10) and ``'scipy'`` (solve_ivp's own
+#: defaults, rtol 1e-3, atol 1e-6: not converged).
+TOLERANCES = {'converged': {'rtol': 1e-6, 'atol': 1e-9}, 'scipy': {}}
 
+#: Step of the fine grid the figures are taken on (s).
+FINE_STEP = 1e-3
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class Contender:
-    """A controller for `compare`, with the blocks it needs.
-
-    Attributes
-    ----------
-    name : str
-        Its label in tables and figures.
-    design : ADSCDesign
-        The design `adsc_closed_loop` is given (order, approximated steps,
-        default filters).
-    controller : control.NonlinearIOSystem
-        The controller block.
-    approximators, filters : list or None
-        Blocks for `adsc_closed_loop` (None: built from `design`).
-    extra : tuple
-        More blocks (e.g. `reference_derivatives`).
-    initial : dict
-        Initial values by state name or family (``theta1``,
-        ``delta_hat``); states not named start at 0.
-    """
-
-    name: str
-    design: ADSCDesign
-    controller: object
-    approximators: object = None
-    filters: object = None
-    extra: tuple = ()
-    initial: dict = dataclasses.field(default_factory=dict)
-
-    def closed_loop(self, plant, fault, reference, name='adsc'):
-        """The contender's closed loop with `plant`, `fault`, `reference`."""
-        return adsc_closed_loop(plant, fault, reference, self.design,
-                                approximators=self.approximators,
-                                filters=self.filters,
-                                controller=self.controller,
-                                extra=list(self.extra), name=name)
-
-    def initial_state(self, loop, x0):
-        """Full initial state of `loop`: plant state `x0`, then `initial`."""
-        labels = set(loop.state_labels)
-        families = {s.split('[')[0] for s in labels}
-        values = {x_name(i): v for i, v in enumerate(x0, start=1)}
-        values.update({k: v for k, v in self.initial.items()
-                       if k in labels or k in families})
-        return state_vector(loop, **values)
+#: The start of the fine grid: points 1 % apart from 0.1 µs to 50 ms.
+START_GRID = (1e-7, 0.05, 1.01)
 
 
-def _estimates(design):
-    """θ̂_i(0) = θ̂_i^0 and δ̂(0): the paper's initial estimates."""
-    init = {theta_name(i): design.theta0[i - 1]
-            for i in design.approximated_steps}
-    init['delta_hat'] = design.delta0
-    return init
-
-
-def _name(name, default):
-    if name is None:
-        return default
-    if not isinstance(name, str) or not name:
-        raise TypeError(f"name must be a non-empty str; got {name!r}")
-    return name
-
-
-def paper_contender(design, name=None):
-    """The paper's law (`adsc_controller`) as a `Contender`."""
-    from ..controller import adsc_controller
-    design = require_design(design)
-    return Contender(_name(name, 'paper (DSC)'), design,
-                     adsc_controller(design), initial=_estimates(design))
-
-
-def backstepping_contender(model, c, yd, tau=0.02, name=None):
-    """Backstepping of a known model as a `Contender`.
-
-    Parameters
-    ----------
-    model : StrictFeedbackModel or BacksteppingLaw
-    c : sequence of n floats
-        Gains c_i > 0.
-    yd : sympy.Expr
-        The reference as an expression in `T` (``t``): its derivatives
-        up to order n feed the law. It must be the reference block's.
-    tau : float, optional
-        Time constant of the DSC filters that the diagram keeps as
-        observers of α_i (the law does not read them).
-    """
-    law = model if isinstance(model, BacksteppingLaw) else \
-        backstepping_law(model)
-    n = law.n
-    if not isinstance(yd, sp.Basic):
-        raise TypeError(f"yd must be a sympy expression in t; got {yd!r}")
-    c = sequence("c", c, n, positive_float)
-    design = default_design(n, b0=law.model.b, approximate=[False] * n,
-                            c=list(c), tau=positive_float("tau", tau))
-    extra = (reference_derivatives(yd, n),) if n >= 2 else ()
-    return Contender(_name(name, 'backstepping (known model)'), design,
-                     backstepping_controller(law, c), approximators=[],
-                     extra=extra)
-
-
-def command_filtered_contender(design, omega=DEFAULT_OMEGA, zeta=0.9,
-                               name=None):
-    """Command-filtered backstepping as a `Contender`.
-
-    Farrell, Polycarpou, Sharma and Dong (2009).
-
-    `omega` and `zeta` set the `command_filter` blocks (a number, or one
-    per step 2..n).
-    """
-    design = require_design(design)
-    return Contender(_name(name, 'command-filtered'), design,
-                     command_filtered_controller(design),
-                     filters=command_filters(design, omega, zeta),
-                     initial=_estimates(design))
-
-
-def no_compensation_contender(design, delta=None, name=None):
-    """The paper's law with δ̂ held (default at δ̂(0)), a `Contender`."""
-    design = require_design(design)
-    ctrl = no_compensation_controller(design, delta)
-    init = _estimates(design)
-    init.pop('delta_hat')
-    return Contender(_name(name, f"no compensation (δ̂ ≡ "
-                           f"{ctrl.params['delta0']:g})"), design, ctrl,
-                     initial=init)
-
-
-def projection_contender(design, options=None, name=None, **kwargs):
-    """The paper's law with projected estimates, a `Contender`.
-
-    `options` from `projection_options`, or its keywords (``delta_min``,
-    ``delta_max``, ``theta_max``, ``eps``) here.
-    """
-    design = require_design(design)
-    if options is None:
-        options = projection_options(design, **kwargs)
-    elif kwargs:
-        raise TypeError(f"give options or its keywords, not both; got "
-                        f"{sorted(kwargs)}")
-    if not isinstance(options, ProjectionOptions):
-        raise TypeError(f"options must be ProjectionOptions; got "
-                        f"{options!r}")
-    return Contender(_name(name, 'projection'), design,
-                     projection_controller(design, options),
-                     approximators=projection_approximators(design, options),
-                     initial=_estimates(design))
-
-
-def saturation_aware_contender(design, lower, upper, t_limits=0.0,
-                               name=None):
-    """The saturation-aware variant, a `Contender`."""
-    design = require_design(design)
-    return Contender(_name(name, 'saturation-aware'), design,
-                     saturation_aware_controller(design, lower, upper,
-                                                 t_limits),
-                     initial=_estimates(design))
+def __getattr__(name):
+    # Case 1's comparison lives in `case1`, which imports this module
+    if name in ('case1_contenders', 'case1_scenarios', 'CASE1_KEYS'):
+        from . import case1
+        return getattr(case1, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 # -- the comparison -----------------------------------------------------------
+
+#: Columns of `Comparison.to_pandas` after the windows: (key, name).
+_PANDAS = (('peak_abs_u', 'peak |u| (dimensionless)'),
+           ('energy', '∫u² dt (s)'),
+           ('delta_hat_min', 'δ̂ min (dimensionless)'),
+           ('delta_hat_max', 'δ̂ max (dimensionless)'),
+           ('rhs_evaluations', 'RHS evaluations (count)'),
+           ('us_per_evaluation', 'cost per evaluation (µs)'),
+           ('wall_time_s', 'wall time (s)'),
+           ('t_end', 't_end (s)'),
+           ('success', 'success (bool)'))
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Comparison:
@@ -215,18 +96,26 @@ class Comparison:
     ----------
     rows : tuple of dict
         Per controller: ``name``, ``windows`` (``window``, ``max_abs_e``,
-        ``rms_e``; NaN where the run stopped before), ``peak_abs_u``,
-        ``energy`` (∫u² dt over the run), ``rhs_evaluations``,
-        ``us_per_evaluation``, ``wall_time_s``, ``success``, ``t_end``
-        (time reached), ``delta_hat_range``, ``message``.
+        ``rms_e`` (the root of the time average of e²); NaN where the run
+        stopped before), ``peak_abs_u``, ``energy`` (∫u² dt over the
+        run), ``rhs_evaluations``, ``us_per_evaluation``,
+        ``wall_time_s``, ``success``, ``t_end`` (time reached),
+        ``delta_hat_range``, ``message``, ``engine``. For a run that
+        stopped (diverged, stalled), ``peak_abs_u``, ``energy`` and
+        ``delta_hat_range`` are NaN, and their values at the stop, which
+        measure the blow-up and not the loop, are under ``at_stop``.
     responses : dict
-        The `SimulationResponse` of each, by name.
+        The `SimulationResponse` of each, by name, on the output grid.
     title : str
+    settings : dict
+        How the runs were made: ``engine`` (per run, in the rows),
+        ``tolerance``, ``solve_ivp_kwargs``, ``fine``, ``step``.
     """
 
     rows: tuple
     responses: dict
     title: str = ''
+    settings: dict = dataclasses.field(default_factory=dict)
 
     def row(self, name):
         """The row of one controller."""
@@ -236,16 +125,32 @@ class Comparison:
         raise KeyError(f"no controller named {name!r}; the names are "
                        f"{[r['name'] for r in self.rows]}")
 
+    def describe(self):
+        """How the figures were computed, in one line."""
+        s = self.settings
+        if not s:
+            return ''
+        ivp = s.get('solve_ivp_kwargs') or {}
+        tol = ', '.join(f"{k} {v:g}" for k, v in sorted(ivp.items())) \
+            or "solve_ivp's defaults"
+        engines = sorted({r.get('engine', '?') for r in self.rows})
+        grid = (f"figures on every {FINE_STEP * 1e3:g} ms and 1 % apart "
+                f"from 0.1 µs to 50 ms" if s.get('fine') else
+                f"figures on the {s.get('step', 0):g} s output grid")
+        return (f"engine {'/'.join(engines)}; {s.get('tolerance')} "
+                f"tolerance ({tol}); {grid}")
+
     def format(self):
         """The table as text: one line per controller."""
         if not self.rows:
             return self.title
         wins = [w['window'] for w in self.rows[0]['windows']]
-        head = f"{'controller':<30}" + "".join(
+        head = f"{'controller':<40}" + "".join(
             f" {f'max|e| [{a:g},{b:g}]':>16} {'RMS':>8}" for a, b in wins) \
             + f" {'peak |u|':>10} {'∫u²dt':>10} {'δ̂ range':>19}" \
-            f" {'evals':>7} {'us/ev':>6}  status"
-        lines = [self.title, head] if self.title else [head]
+            f" {'evals':>8} {'us/ev':>6}  status"
+        lines = [line for line in (self.title, self.describe()) if line]
+        lines.append(head)
         for r in self.rows:
             cells = "".join(f" {_num(w['max_abs_e']):>16} "
                             f"{_num(w['rms_e']):>8}" for w in r['windows'])
@@ -253,14 +158,14 @@ class Comparison:
                 f"{r['t_end']:.2f} s"
             lo, hi = r['delta_hat_range']
             dh = f"[{_num(lo)}, {_num(hi)}]"
-            lines.append(f"{r['name']:<30}{cells} {_num(r['peak_abs_u']):>10}"
+            lines.append(f"{r['name']:<40}{cells} {_num(r['peak_abs_u']):>10}"
                          f" {_num(r['energy']):>10} {dh:>19}"
-                         f" {r['rhs_evaluations']:>7}"
-                         f" {r['us_per_evaluation']:>6.0f}  {status}")
+                         f" {r['rhs_evaluations']:>8}"
+                         f" {r['us_per_evaluation']:>6.2f}  {status}")
         return "\n".join(lines)
 
     def as_dict(self):
-        """JSON-ready: the title and the rows (NaN as None)."""
+        """JSON-ready: the title, settings and rows (NaN as None)."""
         def clean(v):
             if isinstance(v, float) and not math.isfinite(v):
                 return None
@@ -269,8 +174,35 @@ class Comparison:
             if isinstance(v, (list, tuple)):
                 return [clean(x) for x in v]
             return v
-        return dict(title=self.title, rows=[clean(dict(r))
-                                            for r in self.rows])
+        return dict(title=self.title, settings=clean(dict(self.settings)),
+                    rows=[clean(dict(r)) for r in self.rows])
+
+    def to_pandas(self):
+        """The table as a pandas DataFrame, one row per controller.
+
+        Columns: ``controller``; per window ``'max|e| [a,b] s
+        (dimensionless)'`` and ``'RMS e [a,b] s (dimensionless)'``; then
+        ``'peak |u| (dimensionless)'``, ``'∫u² dt (s)'``, ``'δ̂ min
+        (dimensionless)'``, ``'δ̂ max (dimensionless)'``, ``'RHS
+        evaluations (count)'``, ``'cost per evaluation (µs)'``, ``'wall
+        time (s)'``, ``'t_end (s)'`` and ``'success (bool)'``. NaN marks a
+        window the run did not reach.
+        """
+        import pandas as pd
+        records = []
+        for r in self.rows:
+            rec = {'controller': r['name']}
+            for w in r['windows']:
+                a, b = w['window']
+                rec[f'max|e| [{a:g},{b:g}] s (dimensionless)'] = \
+                    w['max_abs_e']
+                rec[f'RMS e [{a:g},{b:g}] s (dimensionless)'] = w['rms_e']
+            flat = dict(r, delta_hat_min=r['delta_hat_range'][0],
+                        delta_hat_max=r['delta_hat_range'][1])
+            for key, name in _PANDAS:
+                rec[name] = flat[key]
+            records.append(rec)
+        return pd.DataFrame.from_records(records)
 
     def figure(self, title=None):
         """Overlay of e = y - y_d and u of every controller (a Figure).
@@ -324,7 +256,17 @@ def _signal(response, name):
     return np.asarray(response.outputs[response.output_labels.index(name)])
 
 
+def _integral(t, y):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t))) \
+        if t.size > 1 else 0.0
+
+
+#: Whole-run figures a stopped run reports only under ``at_stop``.
+_AT_STOP = ('peak_abs_u', 'energy', 'delta_hat_range')
+
+
 def _metrics(resp, windows):
+    """The figures of one run, from every time point it has."""
     t = np.asarray(resp.time)
     e = _signal(resp, 'y') - _signal(resp, 'yd')
     u = _signal(resp, 'u')
@@ -333,15 +275,18 @@ def _metrics(resp, windows):
         mask = (t >= a) & (t <= b)
         done = t.size and t[-1] >= b - 1e-9
         if mask.any() and done:
+            tw, ew = t[mask], e[mask]
+            span = tw[-1] - tw[0]
+            rms = math.sqrt(_integral(tw, ew ** 2) / span) if span > 0 \
+                else abs(float(ew[0]))
             rows.append(dict(window=[a, b],
-                             max_abs_e=float(np.abs(e[mask]).max()),
-                             rms_e=float(np.sqrt(np.mean(e[mask] ** 2)))))
+                             max_abs_e=float(np.abs(ew).max()), rms_e=rms))
         else:
             rows.append(dict(window=[a, b], max_abs_e=math.nan,
                              rms_e=math.nan))
     finite = np.isfinite(u)
-    energy = float(np.trapezoid(u[finite] ** 2, t[finite])) \
-        if finite.sum() > 1 else math.nan
+    energy = _integral(t[finite], u[finite] ** 2) if finite.sum() > 1 \
+        else math.nan
     dh = _signal(resp, 'delta_hat')
     return dict(windows=rows,
                 peak_abs_u=float(np.abs(u).max()) if u.size else math.nan,
@@ -403,9 +348,49 @@ def _contenders(controllers):
     return controllers
 
 
+def fine_grid(t_final, step):
+    """The output grid (every `step`) within the fine grid of the
+    figures; returns (fine times, indices of the output grid in them)."""
+    count = int(round(t_final / step))
+    grid = np.linspace(0.0, t_final, count + 1)
+    fine = np.linspace(0.0, t_final, int(round(t_final / FINE_STEP)) + 1)
+    lo, hi, ratio = START_GRID
+    start = lo * ratio ** np.arange(int(math.log(hi / lo) / math.log(ratio))
+                                    + 1)
+    times = np.unique(np.concatenate((grid, fine, start[start < t_final])))
+    return times, np.searchsorted(times, grid)
+
+
+def _thin(resp, index):
+    """`resp` at the rows `index` that it reached."""
+    index = index[index < len(resp.time)]
+    return SimulationResponse(
+        resp.time[index], resp.outputs[:, index], resp.states[:, index],
+        None, issiso=False, output_labels=list(resp.output_labels),
+        state_labels=list(resp.state_labels), input_labels=[],
+        sysname=resp.sysname, title=resp.title, params=resp.params,
+        success=resp.success, message=resp.message, plot_inputs=False,
+        rhs_evaluations=resp.rhs_evaluations)
+
+
+def _engine(engine, loops):
+    if engine is None:
+        try:
+            import numba                                # noqa: F401
+        except ImportError:                             # pragma: no cover
+            return 'python'
+        return 'numba' if all(has_kernels(loop) for loop in loops) \
+            else 'python'
+    if engine not in ('python', 'numba'):
+        raise ValueError(f"engine must be 'python', 'numba' or None; got "
+                         f"{engine!r}")
+    return engine
+
+
 def compare(plant, fault, reference, controllers, x0, *, t_final=20.0,
-            step=0.01, windows=None, params=None, max_evaluations=300_000,
-            solve_ivp_kwargs=None, title=''):
+            step=0.01, windows=None, params=None, max_evaluations=1_000_000,
+            solve_ivp_kwargs=None, title='', tolerance='converged',
+            engine=None, fine=True):
     """Run each controller on the same case; tabulate and overlay.
 
     Parameters
@@ -420,19 +405,28 @@ def compare(plant, fault, reference, controllers, x0, *, t_final=20.0,
     t_final : float, optional
         Horizon in seconds (default 20).
     step : float, optional
-        Output step in seconds (default 0.01).
+        Output step of the responses kept, in seconds (default 0.01).
     windows : sequence of (float, float), optional
         Windows of max|e| and RMS e (default [0,1], [1,5], [5,10],
         [10,T]).
     params : dict, optional
         Parameter values for every run.
     max_evaluations : int, optional
-        Budget per run (default 300 000): a run that diverges or chatters
-        stops, its row says when (``success`` False, ``t_end``).
+        Budget per run (default 1 000 000): a run that diverges or
+        chatters stops, its row says when (``success`` False, ``t_end``).
     solve_ivp_kwargs : dict, optional
-        Solver options for every run.
+        Solver options for every run, over those of `tolerance`.
     title : str, optional
         Title of the table and the figure.
+    tolerance : {'converged', 'scipy'}, optional
+        rtol 1e-6, atol 1e-9 (default; figures within 1 % of their
+        rtol 1e-10 values), or solve_ivp's defaults (`TOLERANCES`).
+    engine : {None, 'numba', 'python'}, optional
+        None (default): 'numba' where every contender's blocks have
+        kernels, else 'python'.
+    fine : bool, optional
+        Take the figures on the fine grid (default True; see the module
+        docstring), or on the output grid only.
 
     Returns
     -------
@@ -445,8 +439,8 @@ def compare(plant, fault, reference, controllers, x0, *, t_final=20.0,
     >>> res = compare(case.plant, case.fault, case.reference,
     ...               [paper_contender(case.design)], x0=[1.0, 0.5, 0.0],
     ...               t_final=2.0)
-    >>> res.rows[0]['success']
-    True
+    >>> res.rows[0]['success'], res.rows[0]['engine']
+    (True, 'numba')
     """
     controllers = _contenders(controllers)
     t_final = positive_float("t_final", t_final)
@@ -455,28 +449,49 @@ def compare(plant, fault, reference, controllers, x0, *, t_final=20.0,
     if count < 2:
         raise ValueError(f"step must be at most t_final / 2 = "
                          f"{t_final / 2:g} s; got {step!r}")
-    timepts = np.linspace(0.0, t_final, count + 1)
+    if tolerance not in TOLERANCES:
+        raise ValueError(f"tolerance must be one of {list(TOLERANCES)}; "
+                         f"got {tolerance!r}")
+    ivp = dict(TOLERANCES[tolerance])
+    ivp.update(solve_ivp_kwargs or {})
+    if fine:
+        timepts, keep = fine_grid(t_final, step)
+    else:
+        timepts = np.linspace(0.0, t_final, count + 1)
+        keep = np.arange(timepts.size)
     windows = _windows(windows, t_final)
     n = plant.nstates
     x0 = sequence("x0", x0, n, finite_float)
+    loops = [c.closed_loop(plant, fault, reference) for c in controllers]
+    chosen = _engine(engine, loops)
     rows, responses = [], {}
-    for c in controllers:
-        loop = c.closed_loop(plant, fault, reference)
+    for c, loop in zip(controllers, loops):
         init = c.initial_state(loop, x0)
         start = time.perf_counter()
-        resp = simulate(loop, timepts, init, params=params,
+        resp = simulate(loop, timepts, init, params=params, engine=chosen,
                         ignore_errors=True, max_evaluations=max_evaluations,
-                        solve_ivp_kwargs=solve_ivp_kwargs)
+                        solve_ivp_kwargs=ivp)
         wall = time.perf_counter() - start
-        row = dict(name=c.name, **_metrics(resp, windows),
+        figures = _metrics(resp, windows)
+        if not resp.success:
+            # what a run that stopped reached measures its blow-up and
+            # where the solver gave up, not the loop: kept aside
+            figures['at_stop'] = {k: figures[k] for k in _AT_STOP}
+            figures.update(peak_abs_u=math.nan, energy=math.nan,
+                           delta_hat_range=[math.nan, math.nan])
+        row = dict(name=c.name, **figures,
                    rhs_evaluations=int(resp.rhs_evaluations),
                    wall_time_s=wall,
                    us_per_evaluation=wall / max(resp.rhs_evaluations, 1)
                    * 1e6, success=bool(resp.success),
-                   message=resp.message if not resp.success else None)
+                   message=resp.message if not resp.success else None,
+                   engine=chosen)
         rows.append(row)
-        responses[c.name] = resp
-    return Comparison(rows=tuple(rows), responses=responses, title=title)
+        responses[c.name] = _thin(resp, keep) if fine else resp
+    settings = dict(tolerance=tolerance, solve_ivp_kwargs=ivp,
+                    fine=bool(fine), step=step, engine=chosen)
+    return Comparison(rows=tuple(rows), responses=responses, title=title,
+                      settings=settings)
 
 
 def compare_case(case, controllers, fault=None, **kwargs):
@@ -493,75 +508,3 @@ def compare_case(case, controllers, fault=None, **kwargs):
     kwargs.setdefault('t_final', case.t_final)
     return compare(case.plant, case.fault if fault is None else fault,
                    case.reference, controllers, x0, **kwargs)
-
-
-# -- Case 1's comparison ------------------------------------------------------
-
-def case1_scenarios(saturation_limit=8.0):
-    """The faults of Case 1's comparison, by name.
-
-    ``'paper fault'`` (ρ = 0.5 + 0.45 sin t, f0 = 0.01 sin t from 5 s),
-    ``'rate limit'`` (`faults.rate_limit` defaults: 100 /s, lag 5 ms,
-    from 5 s) and ``'saturation'`` (`faults.saturation` at
-    ±`saturation_limit` from 5 s).
-    """
-    from .. import faults
-    from ..cases import paper_case
-    limit = positive_float("saturation_limit", saturation_limit)
-    return {'paper fault': paper_case(1).fault,
-            'rate limit': faults.rate_limit(),
-            'saturation': faults.saturation(-limit, limit)}
-
-
-#: Short names of the controllers of `case1_contenders`.
-CASE1_KEYS = ('paper', 'backstepping', 'command-filtered',
-              'no-compensation', 'projection', 'saturation-aware')
-
-
-def case1_contenders(design, fault=None, omega=DEFAULT_OMEGA, only=None):
-    """The controllers of Case 1's comparison.
-
-    The paper's law, backstepping of the known model (61) (without Δ_3
-    and the fault), command-filtered backstepping, the paper's law with
-    δ̂ held at the healthy actuator's δ = 1 (no compensation), the
-    projected law (δ̂ in [δ̂(0), 25], covering δ = 1/ρ <= 20; |θ̂_i| <= 20)
-    and, when `fault` is a `saturation` block, the saturation-aware law
-    told its limits from its onset.
-
-    Parameters
-    ----------
-    design : ADSCDesign
-        Case 1's design.
-    fault : control.NonlinearIOSystem, optional
-        The scenario's fault block.
-    omega : float, optional
-        Frequency of the command filters (rad/s).
-    only : sequence of str, optional
-        A subset of `CASE1_KEYS`, in that order.
-    """
-    from ..faults import saturation
-    design = require_design(design)
-    keys = CASE1_KEYS if only is None else tuple(only)
-    unknown = sorted(set(keys) - set(CASE1_KEYS))
-    if unknown or isinstance(only, str):
-        raise ValueError(f"only must name controllers among "
-                         f"{list(CASE1_KEYS)}; got {only!r}")
-    make = {
-        'paper': lambda: paper_contender(design),
-        'backstepping': lambda: backstepping_contender(
-            chain_model(design.n), design.c, sp.sin(T)),
-        'command-filtered': lambda: command_filtered_contender(design,
-                                                               omega),
-        'no-compensation': lambda: no_compensation_contender(design,
-                                                             delta=1.0),
-        'projection': lambda: projection_contender(
-            design, delta_min=design.delta0, delta_max=25.0,
-            theta_max=20.0),
-    }
-    out = [make[k]() for k in CASE1_KEYS if k in keys and k in make]
-    if 'saturation-aware' in keys and fault is not None \
-            and fault.name == saturation.__name__:
-        p = fault.params
-        out.append(saturation_aware_contender(design, p['lower'],
-                                              p['upper'], p['t1']))
-    return out

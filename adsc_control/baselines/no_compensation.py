@@ -10,14 +10,16 @@ By default δ̂ is held at the design's initial value δ̂(0), as the
 comparison asks. In Case 1 that is 0.01: a hundredth of the healthy
 actuator's δ = 1/ρ = 1, so the held law is weak even before the fault;
 ``delta=1.0`` holds the healthy value instead, the fairer "no
-compensation" baseline. Python only (no compiled `Kernel`).
+compensation" baseline. It runs on engine='numba' too (the kernel of
+`_variants`).
 
 Measured on Case 1 (max|e| on [10, 20] s, the paper's law against δ̂
-held at 1): the paper's fault 0.037 against 3.53; a constant
-loss_of_effectiveness(0.5), bias, saturation(±50), dead zone, backlash
-and quantization leave both at 0.037-0.038 (the robust tanh terms cope
-without (43)); lock-in-place (4.06), float, rate limit and reversal
-defeat both. With δ̂ held at δ̂(0) = 0.01 the loop is lost in 1.3 s,
+held at 1, converged: rtol 1e-6, atol 1e-9): the paper's fault 0.037
+against 3.54 (on [5, 20] s); a constant loss_of_effectiveness(0.5),
+bias, saturation(±50), dead zone, backlash and quantization leave both
+at 0.037-0.038 (the robust tanh terms cope without (43)); lock-in-place
+(4.05), float, rate limit and reversal defeat both. With δ̂ held at
+δ̂(0) = 0.01 the loop is lost in 1.3 s,
 without a fault.
 """
 
@@ -53,7 +55,7 @@ def no_compensation_controller(design, delta=None, **kwargs):
     Returns
     -------
     Block
-        Python only (no compiled kernel).
+        With a numba kernel.
 
     Examples
     --------

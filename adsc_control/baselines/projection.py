@@ -30,29 +30,35 @@ inner set: each term of the paper's Lyapunov derivative can only
 decrease, so its argument (Theorem 1) holds unchanged provided the true
 δ = 1/ρ and the optimal θ_i* lie in the inner sets.
 
-Measured on Case 1 (δ̂ in [0.01, 25], |θ̂_i| <= 20): under the paper's
+Measured on Case 1 (δ̂ in [0.01, 25], |θ̂_i| <= 20; converged: rtol
+1e-6, atol 1e-9, `adsc_control.baselines.compare`): under the paper's
 fault the error is unchanged (max|e| 0.037 on [5, 20] s) and δ̂ stays
-positive (the paper's dips to -0.19); under every fault of
-`adsc_control.faults` δ̂ stays in its bounds. Under `faults.rate_limit`
-it does *not* keep the loop bounded: the estimates stay bounded, yet
-the error grows and the run stalls at 6.0 s (the paper's law diverges
-at 6.8 s): the windup is a symptom of a loop that the 5 ms lag of the
-rate limiter destabilizes (with rate 1e6 and the same lag the paper's
-law diverges too; with a 2 ms lag it tracks).
+positive (the paper's dips to -0.026; to -0.19 at solve_ivp's default
+tolerances); under every fault of `adsc_control.faults` δ̂ stays in its
+bounds. Under `faults.rate_limit` it does *not* keep the loop bounded:
+the estimates stay bounded, yet the error grows and the run stops at
+6.7 s (the paper's law diverges at 7.5 s): the windup is a symptom of a
+loop that the 5 ms lag of the rate limiter destabilizes (with rate 1e6
+and the same lag the paper's law diverges too, at 8.0 s; with rate 1e6
+and a 2 ms lag it tracks).
 
-Python only (no compiled `Kernel`).
+Both blocks have numba kernels: the controller's is `_variants`', the
+projected approximator's reuses the fuzzy basis kernel of
+`adsc_control.fuzzy` and adds the projection.
 """
 
 import dataclasses
+import math
 from functools import partial
 
 import numpy as np
 
 from .._validate import (finite_float, positive_float, sequence, spd_gain,
                          vector)
-from ..blocks import (Block, fhat_name, param_name, surface_name, theta_name,
-                      x_name)
-from ..fuzzy import FuzzyBasis, fuzzy_approximator
+from ..blocks import (Block, Kernel, fhat_name, param_name, surface_name,
+                      theta_name, x_name)
+from ..fuzzy import (FuzzyBasis, _approx_kernel_output, _approx_pack,
+                     _approx_scratch, fuzzy_approximator)
 from ._common import require_design
 from ._variants import project_interval, variant_controller
 
@@ -124,6 +130,87 @@ def _papprox_output(t, theta, u, params, *, basis, nx, keys):
     return [value * radius / norm if norm > radius else value]
 
 
+# -- kernel (engine='numba') --------------------------------------------------
+#
+# p = the fuzzy approximator's (`fuzzy._approx_pack`), then [r, ε]
+# w = the fuzzy approximator's scratch (ξ_i at w[n_x m:n_x m + M]), then
+#     y, Γy and Γ∇f (M each)
+
+def _papprox_kernel_output(t, theta, u, p, c, w, y):
+    """f̂_i = θ̂_iᵀ ξ_i (5), θ̂_i scaled into the ball (as the Python)."""
+    _approx_kernel_output(t, theta, u, p, c, w, y)
+    radius = p[p.size - 2]
+    s = 0.0
+    for k in range(theta.size):
+        s += theta[k] * theta[k]
+    norm = math.sqrt(s)
+    if norm > radius:
+        y[0] = y[0] * radius / norm
+
+
+def _papprox_kernel_update(t, theta, u, p, c, w, dtheta):
+    """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
+    nx, m, M = int(p[0]), int(p[1]), int(p[2])
+    matrix = p[3] != 0.0
+    S, eta = u[nx], p[4]
+    theta0 = p[9 + m:9 + m + M]
+    gain = p[9 + m + M:p.size - 2]
+    radius, eps = p[p.size - 2], p[p.size - 1]
+    xi = w[nx * m:nx * m + M]
+    base = w.size - 3 * M
+    yv, gy, gg = w[base:base + M], w[base + M:base + 2 * M], \
+        w[base + 2 * M:]
+    for k in range(M):
+        yv[k] = xi[k] * S - eta * (theta[k] - theta0[k])
+    _apply(gain, matrix, yv, gy)
+    r2 = radius * radius
+    s = 0.0
+    for k in range(M):
+        s += theta[k] * theta[k]
+    f = ((1.0 + eps) * s - r2) / (eps * r2)
+    push = 0.0
+    scale = 2.0 * (1.0 + eps) / (eps * r2)
+    if f > 0.0:
+        for k in range(M):
+            push += scale * theta[k] * gy[k]
+    if f <= 0.0 or push <= 0.0:
+        for k in range(M):
+            dtheta[k] = gy[k]
+        return
+    for k in range(M):
+        yv[k] = scale * theta[k]        # ∇f
+    _apply(gain, matrix, yv, gg)
+    den = 0.0
+    for k in range(M):
+        den += yv[k] * gg[k]
+    for k in range(M):
+        dtheta[k] = gy[k] - gg[k] * (push * f / den)
+
+
+def _apply(gain, matrix, v, out):
+    """out = Γ v, Γ a scalar or an M x M matrix (row by row)."""
+    M = v.size
+    if not matrix:
+        for k in range(M):
+            out[k] = gain[0] * v[k]
+        return
+    for i in range(M):
+        s = 0.0
+        for j in range(M):
+            s += gain[i * M + j] * v[j]
+        out[i] = s
+
+
+def _papprox_pack(params, *, grid, nx, keys):
+    head = _approx_pack(params, grid=grid, nx=nx, keys=keys[:3])
+    return np.concatenate((head, [params[keys[3]], params['proj_eps']]))
+
+
+def _papprox_scratch(params, *, nx, m, size, keys):
+    return _approx_scratch(params, nx=nx, m=m, size=size,
+                           keys=keys[:3]) + 3 * size
+
+
 def _papprox_validate(params, *, keys, size):
     Phi, eta, theta0, radius = keys
     spd_gain(Phi, params[Phi], size)
@@ -159,7 +246,7 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
     Returns
     -------
     Block
-        Python only (no compiled kernel).
+        With a numba kernel.
 
     Examples
     --------
@@ -199,11 +286,17 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
     kwargs['params'] = {keys[0]: Phi, keys[1]: eta, keys[2]: theta0,
                         keys[3]: theta_max, 'proj_eps': eps,
                         **kwargs.get('params', {})}
+    shape = dict(grid=basis._grid, nx=nx, keys=keys)
+    kernel = Kernel(_papprox_kernel_output, _papprox_kernel_update,
+                    partial(_papprox_pack, **shape),
+                    scratch=partial(_papprox_scratch, nx=nx,
+                                    m=basis.centers.size, size=size,
+                                    keys=keys))
     return Block(partial(_papprox_update, **static),
                  partial(_papprox_output, **static),
                  feedthrough=kwargs['inputs'][:nx],
                  validate=partial(_papprox_validate, keys=keys, size=size),
-                 **kwargs)
+                 kernel=kernel, **kwargs)
 
 
 # -- the options and the blocks they make -------------------------------------
@@ -331,7 +424,7 @@ def projection_controller(design, options, **kwargs):
     Returns
     -------
     Block
-        Python only (no compiled kernel).
+        With a numba kernel.
     """
     design = require_design(design)
     options = _require_options(options)

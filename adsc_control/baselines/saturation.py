@@ -28,25 +28,27 @@ saturation by M. Polycarpou, J. Farrell and M. Sharma, "On-line
 approximation control of uncertain nonlinear systems: issues with
 control input saturation", Proc. American Control Conference 2003,
 pp. 543-548. Limits the plant needs beyond [u_min, u_max] to follow y_d
-cannot be met by any law. Python only (no compiled `Kernel`).
+cannot be met by any law. It runs on engine='numba' too (the kernel of
+`_variants`).
 
 Measured on Case 1 (`faults.saturation` from t1 = 5 s, the variant told
-the limits from then on, ``t_limits=5``; max|e| on [5, 20] s):
+the limits from then on, ``t_limits=5``; max|e| on [5, 20] s; converged:
+rtol 1e-6, atol 1e-9):
 
 =========  =====================================  ==============
 limits     paper's law                            this variant
 =========  =====================================  ==============
-±10        0.037                                  0.099 (worse)
-±8         3.93, δ̂ winds up to 3.5e7              0.23, δ̂ <= 2.2
-±7         diverges at 7.7 s                      3.9 after 11 s
-±6         4.1                                    3.9 after 11 s
-±50, t=0   diverges at 2.3 s                      stalls at 1.1 s
+±10        0.037                                  0.037 (the same)
+±8         3.94, δ̂ winds up to 3.4e7              0.33, δ̂ <= 2.0
+±7         diverges at 13.3 s                     stops at 13.2 s
+±6         diverges at 7.5 s                      stops at 12.6 s
+±50, t=0   diverges at 2.3 s                      stops at 1.2 s
 =========  =====================================  ==============
 
 It helps in a narrow band only. With limits from t = 0 it fails in the
-first second: the paper's law peaks at |u| ~ 3000 while its filters
-start from 0, the auxiliary system integrates that clipped peak into
-λ ~ 50, which decays at the slow rates c_i, and meanwhile the tracking
+first second: the paper's law peaks at |u| ≈ 14 750 (at 0.4 ms) while
+its filters start from 0, the auxiliary system integrates that clipped
+peak into λ, which decays at the slow rates c_i, and meanwhile the tracking
 error S_1 = Z_1 + λ_1 grows until the plant's quadratic terms escape.
 """
 
@@ -93,7 +95,7 @@ def saturation_aware_controller(design, lower, upper, t_limits=0.0,
     Returns
     -------
     Block
-        Python only (no compiled kernel).
+        With a numba kernel.
 
     Examples
     --------
