@@ -13,15 +13,17 @@ import math
 
 import numpy as np
 
-__all__ = ['case_metrics', 'signal_figures', 'format_metrics',
-           'DEFAULT_WINDOWS']
+__all__ = ['case_metrics', 'signal_figures', 'merged_points',
+           'format_metrics', 'DEFAULT_WINDOWS']
 
 #: The windows of max|e| and RMS e, in seconds (the last ends at T).
 DEFAULT_WINDOWS = ((0.0, 1.0), (1.0, 5.0), (5.0, 10.0), (10.0, None))
 
 
-def _merged(response, names):
-    """(t, {name: values}) over the output times and accepted steps."""
+def merged_points(response, names):
+    """(t, {name: values}): the outputs `names` of `response` over its
+    output times and, where it carries them, its accepted steps (up to
+    its last output time), sorted, one value a time."""
     def signals(resp):
         labels = list(resp.output_labels)
         missing = [n for n in names if n not in labels]
@@ -129,7 +131,7 @@ def case_metrics(response, t_final=None, windows=None):
     >>> round(m['control_energy'], 6), m['delta_hat_range']
     (8.0, [0.0, 2.0])
     """
-    t, s = _merged(response, ('e', 'u', 'delta_hat'))
+    t, s = merged_points(response, ('e', 'u', 'delta_hat'))
     if not t.size:
         raise ValueError("response holds no time point")
     T = float(t[-1]) if t_final is None else float(t_final)

@@ -162,10 +162,11 @@ def check_param_keys(sys, params, what="params"):
     Examples
     --------
     >>> from adsc_control import paper_case
-    >>> check_param_keys(paper_case(1).closed_loop, {'tau_3': 0.05})
-    Traceback (most recent call last):
-    ...
-    ValueError: params has unknown key 'tau_3' (closest: 'tau3', 'tau2'); ...
+    >>> try:
+    ...     check_param_keys(paper_case(1).closed_loop, {'tau_3': 0.05})
+    ... except ValueError as exc:
+    ...     print(str(exc)[:47])
+    params has unknown key 'tau_3' (closest: 'tau3'
     """
     if not params:
         return

@@ -24,6 +24,13 @@ __all__ = ['add_parser', 'run', 'figure']
 UNITS = {1: ' (-)', 2: ' (rad)', 3: ' (deg)'}
 
 
+#: Longest --t-final: each scenario's budget of 200 000 right-hand-side
+#: evaluations (`sweep`'s max_evaluations) ends the runs of the paper
+#: cases after 70 to 105 s (measured with and without their fault), so
+#: a longer horizon gives only failed rows.
+MAX_T_FINAL = 100.0
+
+
 def _integer(name, minimum):
     def parse(text):
         try:
@@ -39,14 +46,33 @@ def _integer(name, minimum):
     return parse
 
 
+def _scenario_count(text):
+    """--scenarios: at least 1, at most what fits in memory."""
+    from .sweeps.limits import (ROW_BYTES, SCENARIO_BYTES,
+                                available_memory, size)
+    value = _integer('scenarios', 1)(text)
+    each = ROW_BYTES + SCENARIO_BYTES
+    free = available_memory()
+    if free is not None and value * each > free:
+        raise argparse.ArgumentTypeError(
+            f"expected at most {max(1, free // each)} scenarios, got "
+            f"{text!r}: each holds about {size(each)} of this process's "
+            f"memory ({size(value * each)} in all) and {size(free)} are "
+            f"available; run several sweeps with other --seed values")
+    return value
+
+
 def _seconds(text):
     try:
         value = float(text)
     except ValueError:
         value = float('nan')
-    if not 1.0 < value < 1e6:
+    if not 1.0 < value <= MAX_T_FINAL:
         raise argparse.ArgumentTypeError(
-            f"expected a horizon in seconds above 1, got {text!r}")
+            f"expected a horizon in seconds above 1 and at most "
+            f"{MAX_T_FINAL:g}, got {text!r}: each scenario's budget of "
+            f"200 000 right-hand-side evaluations ends the paper cases' "
+            f"runs after 70 to 105 s")
     return value
 
 
@@ -70,9 +96,10 @@ def add_parser(subparsers):
         "--out.")
     parser.add_argument('--case', type=_case, default=1,
                         metavar='K', help="paper case 1, 2 or 3 (default 1)")
-    parser.add_argument('--scenarios', type=_integer('scenarios', 1),
+    parser.add_argument('--scenarios', type=_scenario_count,
                         default=1000, metavar='N',
-                        help="number of random scenarios (default 1000)")
+                        help="number of random scenarios (default 1000; "
+                             "at most what the memory holds)")
     parser.add_argument('--seed', type=_integer('seed', 0), default=0,
                         help="seed of the scenarios (default 0)")
     parser.add_argument('--out', default='sweep', metavar='DIR',
@@ -87,7 +114,8 @@ def add_parser(subparsers):
                             "ADDRESS (e.g. tcp://10.0.0.5:8786)")
     parser.add_argument('--t-final', dest='t_final', type=_seconds,
                         metavar='SECONDS', help="horizon (default the "
-                        "case's: 20 s for cases 1-2, 30 s for case 3)")
+                        "case's: 20 s for cases 1-2, 30 s for case 3; at "
+                        f"most {MAX_T_FINAL:g})")
     parser.add_argument('--engine', choices=ENGINES, default='numba',
                         help="simulation engine (default numba)")
     parser.add_argument('--no-progress', dest='progress',
@@ -111,10 +139,16 @@ def _client(parser, address):
                      f"{address!r} ({reason})")
 
 
+def _close(client):
+    if client is not None:
+        client.close()
+
+
 def run(args, stream=None):
     """Run ``adsc-control sweep`` for parsed `args`; return 0.
 
-    Bad values exit with status 2 through ``args.subparser.error``.
+    Bad values, and a sweep too large for the memory (`SweepSizeError`),
+    exit with status 2 through ``args.subparser.error``.
     """
     from .cli import check_out
     stream = sys.stdout if stream is None else stream
@@ -126,14 +160,19 @@ def run(args, stream=None):
     import matplotlib
     matplotlib.use('Agg')
     from .cases import paper_case
-    from .sweeps import random_faults, sweep
+    from .sweeps import SweepSizeError, random_faults, sweep
     case = paper_case(args.case) if args.t_final is None else \
         paper_case(args.case, t_final=args.t_final)
-    # onsets on [0, 15] s, or the first 3/4 of a shorter horizon
-    scenarios = random_faults(args.scenarios, seed=args.seed,
-                              t1=(0.0, min(15.0, 0.75 * case.t_final)))
+    try:
+        # onsets on [0, 15] s, or the first 3/4 of a shorter horizon
+        scenarios = random_faults(args.scenarios, seed=args.seed,
+                                  t1=(0.0, min(15.0, 0.75 * case.t_final)))
+    except SweepSizeError as exc:
+        _close(client)
+        parser.error(f"argument --scenarios: {exc}")
+    workers = os.cpu_count() if args.workers is None else args.workers
     where = (f"dask scheduler {args.scheduler}" if client else
-             f"{args.workers or os.cpu_count()} worker processes")
+             f"{workers} worker processes")
     print(f"case {args.case}: {args.scenarios} random fault scenarios "
           f"(seed {args.seed}) on {where}, engine {args.engine}",
           file=stream, flush=True)
@@ -142,9 +181,10 @@ def run(args, stream=None):
         table = sweep(case, scenarios, engine=args.engine,
                       executor=client.get_executor() if client
                       else args.workers, progress=args.progress)
+    except SweepSizeError as exc:
+        parser.error(f"argument --scenarios: {exc}")
     finally:
-        if client is not None:
-            client.close()
+        _close(client)
     wall = time.perf_counter() - start
     table['rho_min'] = table['rho'] - table['rho_amp'].abs()
     out = os.path.abspath(args.out)

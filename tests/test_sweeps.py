@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 import adsc_control as ac
+from adsc_control.metrics import case_metrics
 from adsc_control import sweep_cli
 from adsc_control.faults import FAULTS
 from adsc_control.sweeps import (ClosedLoop, SerialExecutor, grid,
@@ -59,10 +60,12 @@ def test_serial_pool_and_dask_give_the_same_table(short_case):
     assert list(serial.index) == list(range(len(scenarios)))
     assert list(serial['fault'][2:]) == ['bias', 'dead_zone', 'reversal']
     assert serial['c_1'][1] == 2.0 and math.isnan(serial['c_1'][0])
-    # the table holds what a direct run gives
+    # the table holds what a direct run gives (the same converged
+    # tolerance, the figures of case_metrics)
     direct = short_case.simulate(engine='python', params={'tau3': 0.03})
     e = np.asarray(direct.outputs['e'])
-    assert serial['max_abs_e_0_1'][0] == np.abs(e[direct.time <= 1]).max()
+    assert serial['max_abs_e_0_1'][0] == case_metrics(
+        direct, windows=[(0.0, 1.0)])['windows'][0]['max_abs_e']
     assert serial['evaluations'][0] == direct.rhs_evaluations
     np.testing.assert_array_equal(traces['e'][0], e)
     assert traces['e'].dims == ('scenario', 'time')
@@ -78,8 +81,15 @@ def test_numba_is_the_default_and_matches_a_direct_run(short_case):
     direct = short_case.simulate(engine='numba',
                                  params={'tau3': 0.04, 'c1': 2.7})
     assert serial['evaluations'][1] == direct.rhs_evaluations
-    assert serial['max_abs_e'][1] == np.abs(
-        np.asarray(direct.outputs['e'])[direct.time >= 1]).max()
+    T_end = float(direct.time[-1])
+    assert serial['max_abs_e'][1] == case_metrics(
+        direct, windows=[(1.0, T_end)])['windows'][0]['max_abs_e']
+    loose = sweep(short_case, scenarios[1:], executor=SerialExecutor(),
+                  progress=False, tolerance='scipy')
+    assert loose['evaluations'][0] == short_case.simulate(
+        engine='numba', tolerance='scipy',
+        params={'tau3': 0.04, 'c1': 2.7}).rhs_evaluations
+    assert loose['evaluations'][0] < direct.rhs_evaluations
 
 
 def test_a_diverging_or_refused_scenario_is_a_failed_row(short_case):
@@ -102,10 +112,11 @@ def test_a_closed_loop_tuple_is_a_case(short_case):
                   progress=False)
     x = np.array(x0)
     x[list(loop.state_labels).index('delta_hat')] = 0.5
-    direct = ac.simulate(loop, pts, x)
+    direct = ac.simulate(loop, pts, x, record_steps=True,
+                         solve_ivp_kwargs=ac.cases.TOLERANCES['converged'])
     assert table.evaluations[1] == direct.rhs_evaluations
-    assert table.delta_hat_max[1] == np.asarray(
-        direct.outputs['delta_hat']).max()
+    assert table.delta_hat_max[1] == case_metrics(
+        direct, windows=[(0.0, 1.0)])['delta_hat_range'][1]
     with pytest.raises(ValueError, match="'fault' needs a PaperCase"):
         sweep(ClosedLoop(loop, x0, pts), [{'fault': 'bias'}],
               executor=SerialExecutor())
@@ -206,6 +217,11 @@ def test_cli_writes_table_and_figure(tmp_path, capsys):
     (['--case', '4'], ["argument --case", "'4'"]),
     (['--workers', 'two'], ["argument --workers", "'two'"]),
     (['--t-final', '-1'], ["argument --t-final", "'-1'"]),
+    (['--t-final', '500000'], ["argument --t-final", "'500000'",
+                               "at most 100,", "budget"]),
+    (['--scenarios', '10000000000'], ["argument --scenarios",
+                                      "'10000000000'", "at most",
+                                      "available"]),
     (['--engine', 'fortran'], ["argument --engine", "'fortran'"]),
 ])
 def test_cli_bad_arguments_exit_2(argv, names, capsys):
@@ -214,6 +230,23 @@ def test_cli_bad_arguments_exit_2(argv, names, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.splitlines()[-1]
     assert all(name in err for name in names), err
+
+
+def test_cli_sweep_beyond_the_memory_exits_2_before_simulating(
+        tmp_path, capsys, monkeypatch):
+    from adsc_control.sweeps import limits
+    out = tmp_path / "sweep"
+    args = _parser().parse_args(['sweep', '--scenarios', '5', '--out',
+                                 str(out), '--no-progress'])
+    free = 5 * limits.SCENARIO_BYTES - 1
+    monkeypatch.setattr(limits, 'available_memory', lambda: free)
+    with pytest.raises(SystemExit) as exc:
+        sweep_cli.run(args)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert "argument --scenarios: n = 5 scenarios need about" in err, err
+    assert f"more than the {limits.size(free)}" in err, err
+    assert not any(out.iterdir())
 
 
 def test_cli_bad_out_exits_2_before_simulating(tmp_path, capsys):

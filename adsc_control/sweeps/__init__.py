@@ -7,13 +7,16 @@ case on a process pool, a dask cluster or any
 per scenario. `grid` and `random_faults` make scenario lists;
 `fault_model` is the fault block whose every number is a run-time
 parameter, so that one compiled loop serves all scenarios of a kind.
+A sweep that would not fit in memory is refused up front with a
+`SweepSizeError`; a worker process that dies costs only its scenario.
 """
 
 from .driver import SerialExecutor, sweep
 from .fault_model import KINDS, MODEL_KEYS, fault_model, kind_fault
+from .limits import SweepSizeError
 from .plan import ClosedLoop
 from .scenarios import RANGES, grid, random_faults
 
 __all__ = ['sweep', 'grid', 'random_faults', 'ClosedLoop',
            'SerialExecutor', 'fault_model', 'kind_fault', 'KINDS',
-           'MODEL_KEYS', 'RANGES']
+           'MODEL_KEYS', 'RANGES', 'SweepSizeError']

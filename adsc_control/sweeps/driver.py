@@ -7,12 +7,14 @@ import math
 import numbers
 import os
 import pickle
-import uuid
 import warnings
 
+from ..cases import TOLERANCES
 from ..simulation import ENGINES
+from .dispatch import run, workers
+from .limits import check_memory, check_windows
 from .plan import Target, resolve
-from .worker import default_windows, run_chunk, warm
+from .worker import default_windows
 
 __all__ = ['sweep', 'SerialExecutor']
 
@@ -34,22 +36,6 @@ class SerialExecutor(cf.Executor):
         except BaseException as exc:        # as an executor would
             future.set_exception(exc)
         return future
-
-
-def _workers(executor):
-    """How many tasks `executor` runs at once (a guess)."""
-    if isinstance(executor, SerialExecutor):
-        return 1
-    count = getattr(executor, '_max_workers', None)
-    if isinstance(count, int) and count > 0:
-        return count
-    client = getattr(executor, '_client', None)        # dask's
-    if client is not None:
-        try:
-            return max(1, sum(client.nthreads().values()))
-        except Exception:                              # pragma: no cover
-            pass
-    return os.cpu_count() or 1
 
 
 def _engine(engine):
@@ -90,9 +76,7 @@ def _options(target, engine, keep, windows, max_evaluations):
         raise ValueError(f"keep names {bad}, which are not outputs of "
                          f"'{target.system.name}'; its outputs are "
                          f"{outputs}")
-    if windows is None:
-        windows = default_windows(target.T)
-    else:
+    if windows is not None:
         try:
             windows = [(float(a), float(b)) for a, b in windows]
         except (TypeError, ValueError):
@@ -110,10 +94,46 @@ def _options(target, engine, keep, windows, max_evaluations):
                 max_evaluations=int(max_evaluations))
 
 
+def _windows(target, jobs, windows):
+    """The metrics windows, checked against the runs' horizons.
+
+    Default: those of `case_metrics` cut at the shortest horizon, so
+    that every row has every window; given ones must lie within it.
+    """
+    horizons = {target.T if job[4] is None else job[4] for job in jobs}
+    start = float(target.timepts[0])
+    grid = target.timepts if target.case is None else None
+    if windows is None:
+        shortest = min(horizons)
+        windows = [(max(a, start), b) for a, b in default_windows(shortest)
+                   if b > start]
+        windows = [w for w in windows if _measurable(w, horizons, start,
+                                                     grid)]
+        return windows if windows else [(start, shortest)]
+    check_windows(windows, horizons, start, grid)
+    return windows
+
+
+def _measurable(window, horizons, start, grid):
+    try:
+        check_windows([window], horizons, start, grid)
+    except ValueError:
+        return False
+    return True
+
+
+def _memory(target, jobs, keep):
+    """Refuse (SweepSizeError) traces that would not fit in memory."""
+    if keep:
+        check_memory(len(jobs), max(target.points(job[4]) for job in jobs),
+                     keep)
+
+
 def _executor(executor):
     """(executor, owned): a pool of our own for None or a count."""
     if executor is None:
-        return cf.ProcessPoolExecutor(os.cpu_count() or 1), True
+        cpus = os.cpu_count()
+        return cf.ProcessPoolExecutor(1 if cpus is None else cpus), True
     if isinstance(executor, numbers.Integral) and not isinstance(
             executor, bool):
         if executor < 1:
@@ -164,7 +184,8 @@ def _payload(target, executor):
 
 
 def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
-          keep=None, chunksize=None, windows=None, max_evaluations=200_000):
+          keep=None, chunksize=None, windows=None, max_evaluations=1_000_000,
+          tolerance='converged'):
     """Simulate many scenarios of one case in parallel; tabulate.
 
     Parameters
@@ -184,7 +205,8 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         (the paper's fault, or none) or a fault block (input ``u``,
         output ``v``). Numbers only: a time-varying ρ is ``rho``,
         ``rho_amp``, ``rho_freq``, ``rho_phase`` (f0 likewise); a fault
-        kind starts at the case's t1 (5 s) unless ``t1`` is given.
+        kind starts at the case's t1 (0 included; 5 s for a case without
+        fault) unless ``t1`` is given.
     engine : {'numba', 'python'}, optional
         Simulation engine (default 'numba'; 'python' if numba is not
         installed).
@@ -201,9 +223,16 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         most 16).
     windows : list of (float, float), optional
         Windows of max|e| and RMS e in seconds (default those of
-        `case_metrics`: [0,1], [1,5], [5,10], [10,T]).
+        `case_metrics`: [0,1], [1,5], [5,10], [10,T], cut at the shortest
+        scenario's horizon T). Each must lie within every scenario's run
+        and hold one of its output points.
     max_evaluations : int, optional
-        Right-hand-side budget per scenario (default 200 000).
+        Right-hand-side budget per scenario (default one million).
+    tolerance : {'converged', 'scipy'}, optional
+        Solver tolerances, as `PaperCase.simulate`'s (default
+        ``'converged'``: rtol 1e-8, atol 1e-11, figures taken with the
+        solver's accepted steps; ``'scipy'``: solve_ivp's defaults, about
+        8 times fewer evaluations, figures not converged).
 
     Returns
     -------
@@ -217,14 +246,36 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         a Dataset of the kept outputs over (scenario, time), NaN after a
         failed run stops.
 
+    Raises
+    ------
+    ValueError
+        Before any run, for a scenario key that is neither a parameter
+        of its loop (`adsc_control.check_param_keys`: the closest keys
+        are named) nor one of the keys above, and for a window beyond
+        the horizon.
+    SweepSizeError
+        Before anything is allocated, if the rows (about 6 kB per
+        scenario, `adsc_control.sweeps.limits.ROW_BYTES`) and the kept
+        traces (output points x kept signals x 16 bytes per scenario)
+        would need more memory than is available.
+
     Notes
     -----
-    A scenario that diverges, runs out of its budget or has a value a
-    block refuses is a row with ``success`` False and the reason in
-    ``message``; the sweep goes on. Each worker builds or loads the
-    compiled loop once per fault structure and changes only run-time
-    parameters, so the same scenarios give the same numbers serially, in
-    a process pool and on dask.
+    A scenario that diverges, runs out of its budget, has a value a
+    block refuses or raises SystemExit (a block's ``sys.exit``) is a row
+    with ``success`` False and the reason in ``message``; the sweep goes
+    on. So does one whose worker process dies (``os._exit``, a signal,
+    the out-of-memory killer): the chunks that lost their worker
+    (``BrokenProcessPool``, dask's ``KilledWorker``) are rerun one
+    scenario at a time in fresh processes, the one that dies again
+    becomes a failed row whose message says how its process ended, a
+    broken process pool is replaced by a new one of the same size and
+    start method (a pool given as `executor` is left broken) and the
+    sweep goes on. On `SerialExecutor` such a scenario ends this
+    process. Each worker builds or loads the compiled loop once per
+    fault structure and changes only run-time parameters, so the same
+    scenarios give the same numbers serially, in a process pool and on
+    dask.
     """
     target = Target(case)
     scenarios = _scenarios(scenarios)
@@ -232,18 +283,25 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         raise TypeError(f"progress must be True or False; got "
                         f"{progress!r}")
     options = _options(target, engine, keep, windows, max_evaluations)
+    if tolerance not in TOLERANCES:
+        raise ValueError(f"tolerance must be one of {list(TOLERANCES)}; "
+                         f"got {tolerance!r}")
+    options['solve_ivp_kwargs'] = dict(TOLERANCES[tolerance])
     _require(progress, options['keep'])
+    check_memory(len(scenarios))        # the rows, before resolving them
     blocks, jobs, columns = [], [], []
     for k, scenario in enumerate(scenarios):
         job, cols = resolve(target, scenario, k, blocks)
         jobs.append(job)
         columns.append(cols)
+    options['windows'] = _windows(target, jobs, options['windows'])
+    _memory(target, jobs, options['keep'])
     pool, owned = _executor(executor)
     try:
-        size = _chunksize(chunksize, len(jobs), _workers(pool))
+        size = _chunksize(chunksize, len(jobs), workers(pool))
         payload = _payload(target, pool)
-        results = _run(pool, payload, blocks, jobs, options, size,
-                       progress)
+        results = run(pool, target, payload, blocks, jobs, options, size,
+                      progress)
     finally:
         if owned:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -261,74 +319,3 @@ def _longest_grid(target, jobs):
     if longest is None or longest <= target.T:
         return target.timepts
     return dataclasses.replace(target.case, t_final=longest).timepts()
-
-
-def _blocks_of(blocks, structures):
-    return {s[1]: blocks[s[1]] for s in structures
-            if s is not None and s[0] == 'block'}
-
-
-def _bar(total, progress):
-    if not progress:
-        return _NoBar()
-    from tqdm.auto import tqdm
-    return tqdm(total=total, unit='scenario', desc='sweep', smoothing=0.05)
-
-
-class _NoBar:
-    def update(self, count):
-        pass
-
-    def set_description(self, text):
-        pass
-
-    def reset(self, total):
-        pass
-
-    def close(self):
-        pass
-
-
-def _run(pool, payload, blocks, jobs, options, size, progress):
-    token = uuid.uuid4().hex
-    chunks = [jobs[i:i + size] for i in range(0, len(jobs), size)]
-    window = 2 * _workers(pool) + 1
-    results = [None] * len(jobs)
-    bar = _bar(len(jobs), progress)
-    pending = {}
-    try:
-        if options['engine'] == 'numba':
-            # one task per loop structure first: each program is compiled
-            # by one worker, the others load it from numba's disk cache
-            bar.set_description('sweep (compiling)')
-            structures = list(dict.fromkeys(job[1] for job in jobs))
-            pending = {pool.submit(warm, token, payload,
-                                   _blocks_of(blocks, [s]), s, options): 0
-                       for s in structures}
-            for future in cf.as_completed(list(pending)):
-                future.result()
-                del pending[future]
-            bar.set_description('sweep')
-            bar.reset(len(jobs))        # the rate and ETA of the runs only
-        next_chunk = 0
-        while pending or next_chunk < len(chunks):
-            while next_chunk < len(chunks) and len(pending) < window:
-                chunk = chunks[next_chunk]
-                mine = _blocks_of(blocks, [job[1] for job in chunk])
-                future = pool.submit(run_chunk, token, payload, mine, chunk,
-                                     options)
-                pending[future] = len(chunk)
-                next_chunk += 1
-            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-            for future in done:
-                count = pending.pop(future)
-                for index, row, traces in future.result():
-                    results[index] = (row, traces)
-                bar.update(count)
-    except BaseException:
-        for future in pending:
-            future.cancel()
-        raise
-    finally:
-        bar.close()
-    return results

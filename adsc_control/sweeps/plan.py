@@ -8,6 +8,7 @@ entries by name, and the horizon (None: the target's).
 """
 
 import dataclasses
+import difflib
 import math
 import numbers
 from collections.abc import Mapping
@@ -16,7 +17,8 @@ import numpy as np
 
 import control
 
-from ..cases import PaperCase
+from ..cases import _MAX_POINTS, PaperCase
+from ..simulation import check_param_keys, param_keys
 from .fault_model import KINDS, MODEL_KEYS, kind_keys
 
 __all__ = ['ClosedLoop', 'Target', 'resolve', 'DESIGN_KEYS']
@@ -25,6 +27,8 @@ __all__ = ['ClosedLoop', 'Target', 'resolve', 'DESIGN_KEYS']
 DESIGN_KEYS = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
                'theta0', 'delta0', 'b0')
 _FAULT_KEYS = frozenset(MODEL_KEYS) | {'t1', 't2'}
+_PAPER_T1 = 5.0             # the paper's onset, for a case without fault
+_STEP = 0.01                # the step of PaperCase.timepts
 
 
 @dataclasses.dataclass(eq=False)
@@ -58,8 +62,7 @@ class Target:
             self.x0 = np.asarray(case.initial_state, dtype=float)
             self.timepts = case.timepts()
             fault = set(case.fault.params)
-            # onset of a swapped-in fault kind: the case's, else 5 s
-            self.t1 = float(case.closed_loop.params.get('t1') or 5.0)
+            self.t1 = _onset(case)
         elif isinstance(case, ClosedLoop):
             self.case, self.system = None, case.system
             if not isinstance(case.system, control.NonlinearIOSystem):
@@ -82,11 +85,17 @@ class Target:
         if 'e' not in labels:
             raise ValueError(f"case must have an output 'e' (the tracking "
                              f"error); '{self.system.name}' has {labels}")
-        self.params = frozenset(self.system.params)
+        self.params = frozenset(param_keys(self.system))
         self.loop_params = self.params - fault
         states = list(self.system.state_labels)
         self.states = frozenset(states) | {s.split('[')[0] for s in states}
         self.T = float(self.timepts[-1])
+
+    def points(self, t_final):
+        """Output points of a run to `t_final` (None: the target's)."""
+        if t_final is None:
+            return len(self.timepts)
+        return int(round(t_final / _STEP)) + 1
 
     def allowed(self, structure, blocks):
         """Run-time parameter keys of a structure's closed loop."""
@@ -96,6 +105,22 @@ class Target:
         if what == 'kind':
             return self.loop_params | _FAULT_KEYS | set(kind_keys(which))
         return self.loop_params | set(blocks[which].params)
+
+
+def _onset(case):
+    """When a fault kind swapped into `case` starts: the case's t1.
+
+    A case without a fault (``paper_case(3)``, ``fault=False``: ρ = 1,
+    f0 = 0, whose t1 = 0 means nothing) gives the paper's 5 s.
+    """
+    params = case.fault.params
+    t1 = params.get('t1')
+    if t1 is None:
+        return _PAPER_T1
+    # a rho(t) or f0(t) function is not a parameter: absent from params
+    identity = set(params) == {'t1', 'rho', 'f0'} \
+        and params['rho'] == 1.0 and params['f0'] == 0.0
+    return _PAPER_T1 if identity else float(t1)
 
 
 def _number(where, value):
@@ -188,7 +213,8 @@ def _flat(key, value):
 def resolve(target, scenario, k, blocks):
     """Resolve scenario `k` into a job and its table columns.
 
-    Raises ValueError or TypeError naming the scenario and the key.
+    Raises ValueError or TypeError naming the scenario and the key: an
+    unknown key is refused here, before any run (see `unknown_key`).
     """
     where = f"scenarios[{k}]"
     if not isinstance(scenario, Mapping):
@@ -197,7 +223,6 @@ def resolve(target, scenario, k, blocks):
     if 'fault' in scenario:
         structure, params, label = _fault(where, scenario['fault'], target,
                                           blocks)
-    items = [(key, v) for key, v in scenario.items() if key != 'fault']
     extra = scenario.get('params', {})
     if not isinstance(extra, Mapping):
         raise TypeError(f"{where}['params'] must be a dict; got {extra!r}")
@@ -205,50 +230,110 @@ def resolve(target, scenario, k, blocks):
     if clash:
         raise ValueError(f"{where} sets {clash} both directly and in "
                          f"'params'")
-    items = [(key, v) for key, v in items if key != 'params'] + list(
-        extra.items())
+    items = [(key, v, False) for key, v in scenario.items()
+             if key not in ('fault', 'params')]
+    items += [(key, v, True) for key, v in extra.items()]
     if structure is None and target.case is not None and any(
             key in _FAULT_KEYS and key not in target.params
-            for key, _ in items):
+            for key, _, _ in items):
         # a model constant the case's fault lacks: the paper's model
         structure = ('kind', 'actuator_fault')
     allowed = target.allowed(structure, blocks)
-    design = {}
-    for key, value in items:
+    design, paper = {}, target.case is not None
+    for key, value, in_params in items:
         at = f"{where}[{key!r}]"
         if not isinstance(key, str):
             raise TypeError(f"{where}: keys must be str; got {key!r}")
         if key in allowed:
             params[key] = _value(at, value)
-        elif key in DESIGN_KEYS and target.case is not None:
+        elif in_params:             # 'params' holds parameters only
+            unknown_key(where, key, target, structure, blocks, True)
+        elif key in DESIGN_KEYS and paper:
             design[key] = value
-        elif key == 'x0' and target.case is not None:
+        elif key == 'x0' and paper:
             x0 = _value(at, value)
             n = target.case.design.n
             if np.ndim(x0) != 1 or len(x0) != n:
                 raise ValueError(f"{at} must have {n} entries; got "
                                  f"{value!r}")
             initial.update({f'x{i + 1}': float(x0[i]) for i in range(n)})
-        elif key == 't_final' and target.case is not None:
-            t_final = _number(at, value)
-            if t_final <= 0:
-                raise ValueError(f"{at} must be positive; got {value!r}")
+        elif key == 't_final' and paper:
+            t_final = _horizon(at, value)
         elif key in target.states:
             initial[key] = _value(at, value)
         else:
-            kind = _kind_of(key)
-            hint = f" (a constant of fault={kind!r})" if kind else ""
-            raise ValueError(
-                f"{where}: unknown key {key!r}{hint}; valid keys are the "
-                f"loop's parameters {sorted(allowed)}, its states, "
-                f"'fault', 'params'"
-                + (", the paper_case overrides "
-                   f"{list(DESIGN_KEYS)}, 'x0', 't_final'"
-                   if target.case is not None else ""))
+            unknown_key(where, key, target, structure, blocks, False)
     if design:
         params, initial = _design(where, target, design, params, initial)
     columns = _columns(scenario, label)
     return (k, structure, params, initial, t_final), columns
+
+
+def _horizon(at, value):
+    """A scenario's t_final: positive, with 1.._MAX_POINTS 0.01 s steps."""
+    t_final = _number(at, value)
+    if t_final <= 0:
+        raise ValueError(f"{at} must be positive; got {value!r}")
+    steps = round(t_final / _STEP)
+    if steps < 1:
+        raise ValueError(f"{at} must be at least {_STEP / 2:g} s (one "
+                         f"{_STEP:g} s output step); got {value!r}")
+    if steps > _MAX_POINTS:
+        raise ValueError(f"{at} must be at most {_MAX_POINTS * _STEP:g} s "
+                         f"({_MAX_POINTS + 1} output points every {_STEP:g} "
+                         f"s); got {value!r}")
+    return t_final
+
+
+def _scenario_keys(target):
+    """Scenario keys that are not parameters: options of the sweep."""
+    keys = ['fault', 'params']
+    if target.case is not None:
+        keys += list(DESIGN_KEYS) + ['x0', 't_final']
+    return keys
+
+
+def _system(target, structure, blocks):
+    """The closed loop a structure's scenarios run (built for errors)."""
+    if structure is None:
+        return target.system
+    from ..closed_loop import adsc_closed_loop
+    from .fault_model import kind_fault
+    what, which = structure
+    case = target.case
+    fault = kind_fault(which, t1=target.t1) if what == 'kind' \
+        else blocks[which]
+    return adsc_closed_loop(case.plant, fault, case.reference, case.design)
+
+
+def unknown_key(where, key, target, structure, blocks, in_params):
+    """Raise the ValueError of `check_param_keys` for a scenario's key.
+
+    The message names the key and its closest parameters (difflib), then
+    the closest other scenario keys ('fault', the paper_case overrides,
+    the states) and the fault kind a constant belongs to.
+    """
+    what = f"{where}['params']" if in_params else where
+    try:
+        check_param_keys(_system(target, structure, blocks), {key: None},
+                         what=what)
+        message = f"{what} has unknown key {key!r}; it is not a parameter " \
+                  f"of this scenario's loop"
+    except ValueError as exc:
+        message = str(exc)
+    kind = _kind_of(key)
+    if kind is not None:
+        message += (f". {key!r} is a constant of fault={kind!r}: give "
+                    f"'fault': {kind!r} in the scenario")
+    if not in_params:
+        others = _scenario_keys(target)
+        names = others + sorted(target.states)
+        close = difflib.get_close_matches(key, names, n=3, cutoff=0.6)
+        message += (". Besides parameters a scenario takes its loop's "
+                    f"states and {others}")
+        if close:
+            message += f" (closest: {', '.join(map(repr, close))})"
+    raise ValueError(message)
 
 
 def _kind_of(key):

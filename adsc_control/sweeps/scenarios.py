@@ -9,6 +9,7 @@ import numpy as np
 
 from .._validate import integer
 from .fault_model import KINDS, kind_keys
+from .limits import check_scenario_count
 
 __all__ = ['grid', 'random_faults', 'RANGES']
 
@@ -39,6 +40,11 @@ def grid(*scenarios, **axes):
     -------
     list of dict
         One scenario per combination, in order.
+
+    Raises
+    ------
+    SweepSizeError
+        If the combinations would not fit in the memory available.
 
     Examples
     --------
@@ -71,6 +77,7 @@ def grid(*scenarios, **axes):
     if not names and not lists:
         raise ValueError("grid needs at least one axis, e.g. "
                          "grid(tau3=[0.02, 0.05])")
+    check_scenario_count("grid", math.prod(map(len, lists + values)))
     out = []
     for parts in itertools.product(*lists, *values):
         scenario = {}
@@ -142,7 +149,7 @@ def random_faults(n, seed=0, *, kinds=None, t1=(0.0, 15.0),
     rho : (float, float), optional
         Range of the effectiveness, within (0, 1].
     f0 : float, optional
-        Largest |bias|.
+        Largest absolute value of the bias.
     varying : float, optional
         Probability that ρ (and, independently, f0) varies in time.
 
@@ -150,8 +157,14 @@ def random_faults(n, seed=0, *, kinds=None, t1=(0.0, 15.0),
     -------
     list of dict
         Scenarios for `adsc_control.sweep`.
+
+    Raises
+    ------
+    SweepSizeError
+        If n scenarios would not fit in the memory available.
     """
     n = _count("n", n)
+    check_scenario_count("n", n)        # before drawing a stream each
     seed = _count("seed", seed, minimum=0)
     if kinds is None:
         kinds = KINDS[1:]

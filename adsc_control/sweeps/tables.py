@@ -19,8 +19,8 @@ def table(columns, results, target):
         values = frame[name]
         if values.dtype == object and values.isna().any():
             frame[name] = values.astype(object).where(values.notna(), None)
-    frame.attrs['case'] = getattr(target.case, 'number', None) \
-        or target.system.name
+    number = getattr(target.case, 'number', None)
+    frame.attrs['case'] = target.system.name if number is None else number
     frame.attrs['t_final'] = target.T
     return frame
 

@@ -15,11 +15,12 @@ import time
 
 import numpy as np
 
+from ..metrics import merged_points, signal_figures
 from ..closed_loop import adsc_closed_loop
 from ..simulation import simulate
 from .fault_model import kind_fault
 
-__all__ = ['run_chunk', 'warm', 'metrics', 'default_windows']
+__all__ = ['run_chunk', 'warm', 'metrics', 'default_windows', 'failed_row']
 
 _LOCK = threading.Lock()
 _TARGETS = collections.OrderedDict()        # token -> Target
@@ -34,7 +35,7 @@ def default_windows(T):
     """
     out = [(a, min(b, T)) for a, b in ((0.0, 1.0), (1.0, 5.0), (5.0, 10.0),
                                        (10.0, T)) if a < T]
-    return out or [(0.0, T)]
+    return out if out else [(0.0, T)]
 
 
 class _Loop:
@@ -52,7 +53,9 @@ class _Loop:
     def initial(self, entries):
         x = self.x0.copy()
         for name, value in entries.items():
-            where = self.slots.get(name) or self.slots.get(name + '[*]')
+            where = self.slots.get(name)
+            if where is None:
+                where = self.slots.get(name + '[*]')
             if where is None:
                 raise ValueError(f"{name!r} is not a state of "
                                  f"'{self.system.name}'")
@@ -108,38 +111,48 @@ def _signal(resp, name):
 
 
 def metrics(resp, windows, T):
-    """A scenario's figures of merit, from a (partial) response.
+    """A scenario's figures of merit, from a (partial) response: those of
+    `adsc_control.metrics.case_metrics` (the accepted steps counted),
+    NaN for a window the run did not reach.
 
     Columns ``max_abs_e`` (on [windows[1][0], T]: after the first
     window), ``max_abs_e_<a>_<b>`` and ``rms_e_<a>_<b>`` per window,
-    ``peak_abs_u``, ``delta_hat_min``, ``delta_hat_max``, ``t_end``; NaN
-    where the run has no point.
+    ``peak_abs_u``, ``control_energy``, ``delta_hat_min``,
+    ``delta_hat_max``, ``t_end``.
     """
     nan = math.nan
-    t = np.asarray(resp.time) if resp is not None else np.zeros(0)
-    e = _signal(resp, 'e') if resp is not None else None
-    row = {}
     settle = windows[1][0] if len(windows) > 1 else windows[0][0]
-    spans = [('max_abs_e', settle, T, False)] + [
-        (f'{{}}_e_{a:g}_{b:g}', a, b, True) for a, b in windows]
-    for name, a, b, both in spans:
-        mask = (t >= a) & (t <= b)
-        part = e[mask] if e is not None and mask.any() else None
-        if both:
-            row[name.format('max_abs')] = nan if part is None \
-                else float(np.abs(part).max())
-            row[name.format('rms')] = nan if part is None \
-                else float(np.sqrt(np.mean(part ** 2)))
-        else:
-            row[name] = nan if part is None else float(np.abs(part).max())
-    u = _signal(resp, 'u') if resp is not None else None
-    row['peak_abs_u'] = float(np.abs(u).max()) if u is not None \
-        and u.size else nan
-    dh = _signal(resp, 'delta_hat') if resp is not None else None
-    have = dh is not None and dh.size
-    row['delta_hat_min'] = float(dh.min()) if have else nan
-    row['delta_hat_max'] = float(dh.max()) if have else nan
-    row['t_end'] = float(t[-1]) if t.size else nan
+    spans = [(settle, T)] + [tuple(w) for w in windows]
+    names = ['max_abs_e'] + [f'{{}}_e_{a:g}_{b:g}' for a, b in windows]
+    row = dict.fromkeys(['max_abs_e'], nan)
+    for name in names[1:]:
+        row[name.format('max_abs')] = row[name.format('rms')] = nan
+    row.update(peak_abs_u=nan, control_energy=nan, delta_hat_min=nan,
+               delta_hat_max=nan, t_end=nan)
+    if resp is None or not np.size(resp.time) or _signal(resp, 'e') is None:
+        if resp is not None and np.size(resp.time):
+            row['t_end'] = float(np.asarray(resp.time)[-1])
+        return row
+    t, s = merged_points(resp, ('e', 'u', 'delta_hat'))
+    reached = [(k, w) for k, w in enumerate(spans)
+               if t[0] <= w[0] and w[1] <= t[-1]
+               and ((t >= w[0]) & (t <= w[1])).any()]
+    if reached:
+        fig = signal_figures(t, s['e'], s['u'], s['delta_hat'],
+                             [w for _, w in reached])
+        for (k, _), w in zip(reached, fig['windows']):
+            if k == 0:
+                row['max_abs_e'] = w['max_abs_e']
+            else:
+                row[names[k].format('max_abs')] = w['max_abs_e']
+                row[names[k].format('rms')] = w['rms_e']
+    whole = signal_figures(t, s['e'], s['u'], s['delta_hat'],
+                           [(t[0], t[-1])])
+    row.update(peak_abs_u=whole['peak_abs_u'],
+               control_energy=whole['control_energy'],
+               delta_hat_min=whole['delta_hat_range'][0],
+               delta_hat_max=whole['delta_hat_range'][1],
+               t_end=float(t[-1]))
     return row
 
 
@@ -147,6 +160,11 @@ def _timepts(target, t_final):
     if t_final is None:
         return target.timepts
     return dataclasses.replace(target.case, t_final=t_final).timepts()
+
+
+def _exit_message(exc):
+    return (f"SystemExit: the scenario called sys.exit({exc.code!r}) (in a "
+            f"block or a function it calls); the sweep caught it")
 
 
 def _run(target, loop, job, options):
@@ -158,33 +176,53 @@ def _run(target, loop, job, options):
         resp = simulate(loop.system, pts, loop.initial(initial),
                         params=params or None, engine=options['engine'],
                         ignore_errors=True,
-                        max_evaluations=options['max_evaluations'])
+                        max_evaluations=options['max_evaluations'],
+                        solve_ivp_kwargs=options.get('solve_ivp_kwargs'),
+                        record_steps=True)
     except TypeError as exc:
         if type(exc).__name__ == 'NumbaCompileError':
             raise                   # no scenario of this loop can run
         error = exc
     except Exception as exc:        # a value a block refuses, ...
         error = exc
+    except SystemExit as exc:       # sys.exit in a block: this run only
+        error = exc
     wall = time.perf_counter() - start
+    if resp is None:
+        message = _exit_message(error) if isinstance(error, SystemExit) \
+            else f"{type(error).__name__}: {error}"
+        return failed_row(target, job, options, message, wall)
     row = metrics(resp, options['windows'], float(pts[-1]))
-    if resp is not None:
-        row.update(success=bool(resp.success),
-                   message='' if resp.success else str(resp.message),
-                   evaluations=int(resp.rhs_evaluations))
-    else:
-        row.update(success=False, evaluations=0,
-                   message=f"{type(error).__name__}: {error}")
-    row['wall_time_s'] = wall
+    row.update(success=bool(resp.success),
+               message='' if resp.success else str(resp.message),
+               evaluations=int(resp.rhs_evaluations), wall_time_s=wall)
     traces = None
     if options['keep']:
         traces = {}
         for name in options['keep']:
             trace = np.full(pts.size, np.nan)
-            values = _signal(resp, name) if resp is not None else None
+            values = _signal(resp, name)
             if values is not None:
                 trace[:values.size] = values
             traces[name] = trace
     return index, row, traces
+
+
+def failed_row(target, job, options, message, wall=0.0):
+    """The result of a scenario that has no response: NaN, `message`.
+
+    Returns
+    -------
+    (int, dict, dict or None)
+        As `run_chunk` gives for each job.
+    """
+    pts = _timepts(target, job[4])
+    row = metrics(None, options['windows'], float(pts[-1]))
+    row.update(success=False, message=message, evaluations=0,
+               wall_time_s=wall)
+    traces = {name: np.full(pts.size, np.nan) for name in options['keep']} \
+        if options['keep'] else None
+    return job[0], row, traces
 
 
 def warm(token, payload, blocks, structure, options):
@@ -202,7 +240,7 @@ def warm(token, payload, blocks, structure, options):
     except TypeError as exc:
         if type(exc).__name__ == 'NumbaCompileError':
             raise
-    except Exception:               # the scenarios will say what is wrong
+    except (Exception, SystemExit):  # the scenarios will say what is wrong
         pass
     return structure
 
