@@ -12,8 +12,10 @@ import copy
 import difflib
 import math
 import numbers
+import os
 import warnings
 import numpy as np
+import scipy
 
 import control
 
@@ -398,15 +400,15 @@ class _PythonEngine:
                        response.message, stop)
 
 
-def _block_failure(self, exc, t0, t_ok, tout, x0, Y, X):
-    """A `BlockFailure` for `exc`, which python engine `self` met after
+def _block_failure(engine, exc, t0, t_ok, tout, x0, Y, X):
+    """A `BlockFailure` for `exc`, which the python `engine` met after
     the last accepted step `t_ok`, with the rows up to `t_ok` recomputed.
 
     solve_ivp keeps nothing of a run whose right-hand side raised, but
     its steps up to `t_ok` do not depend on where the run would have
     ended, so integrating again to `t_ok` gives those rows exactly.
     """
-    counter = self.counter
+    counter = engine.counter
     t_fail = counter.t if counter.t is not None else t_ok
     block, where, cause = None, None, exc
     if isinstance(exc, LeafError):
@@ -417,11 +419,11 @@ def _block_failure(self, exc, t0, t_ok, tout, x0, Y, X):
     if t_ok > t0 and keep.size:
         count, t_seen = counter.count, counter.t
         pts = np.unique(np.concatenate(([t0], keep, [t_ok])))
-        ivp = {k: v for k, v in self.ivp.items() if k != 'events'}
+        ivp = {k: v for k, v in engine.ivp.items() if k != 'events'}
         try:
             again = control.input_output_response(
-                self.run_sys, pts, 0, x0, params=self.params,
-                solve_ivp_method=self.method, solve_ivp_kwargs=ivp,
+                engine.run_sys, pts, 0, x0, params=engine.params,
+                solve_ivp_method=engine.method, solve_ivp_kwargs=ivp,
                 ignore_errors=True)
         except Exception:                   # pragma: no cover - not pure
             again = None
@@ -438,8 +440,7 @@ def _block_failure(self, exc, t0, t_ok, tout, x0, Y, X):
 def _user_frame(exc):
     """The innermost function of `exc`'s traceback outside this package,
     numpy, scipy and python-control (a user's callable), or None."""
-    import os
-    skip = tuple(os.path.dirname(m.__file__) for m in (np, control))
+    skip = tuple(os.path.dirname(m.__file__) for m in (np, scipy, control))
     here = os.path.dirname(os.path.abspath(__file__))
     name = None
     tb = exc.__traceback__
@@ -634,13 +635,18 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
                 and failure[2] in _CONFIRMED and rows > i0:
             # the same run on the python engine from the last sound row,
             # so that both engines name the same cause the same way
+            # (a budget of its own: a python run that does not fail within
+            # it says nothing, and numba's failure stands)
             python = _PythonEngine(sys, diagram, params, counter,
                                    solve_ivp_method, ivp, True)
             k = rows - 1
+            spare = (state_bound, min(max_evaluations,
+                                      counter.count + _CONFIRM_BUDGET), T[-1])
             rows_py, failure_py, _ = _segment(
                 sys, python, counter, T, k, i1, T[k], b, X[k].copy(), Y, X,
-                limits)
-            if failure_py is not None:
+                spare)
+            if failure_py is not None and failure_py[2] in _CONFIRMED \
+                    + ('block',):
                 rows, failure = rows_py, failure_py
         if seg is not None:
             messages.append(seg.message)
@@ -670,6 +676,8 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
 #: non-finite values (numba's NaN where Python raises, e.g. a domain
 #: error). A block's error is the numba engine's own, at its exact time.
 _CONFIRMED = ('diverged', 'nonfinite')
+#: Evaluations the python engine may spend confirming such a failure.
+_CONFIRM_BUDGET = 50_000
 
 
 def _segment(sys, runner, counter, T, i0, i1, a, b, x, Y, X, limits):
