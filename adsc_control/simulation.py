@@ -22,7 +22,7 @@ import control
 from .blocks import Block
 from .engines.diagram import flatten, leaves
 from .engines.options import check_solver_options
-from .engines.python import BudgetExceeded, Counter, LeafError, one_pass_system
+from .engines.python import BudgetExceeded, Counter, one_pass_system
 from .engines.segment import (STALL_WINDOW as _STALL_WINDOW, BlockFailure,
                               Segment, exhausting, needed, stalled)
 
@@ -411,7 +411,7 @@ def _block_failure(engine, exc, t0, t_ok, tout, x0, Y, X):
     counter = engine.counter
     t_fail = counter.t if counter.t is not None else t_ok
     block, where, cause = None, None, exc
-    if isinstance(exc, LeafError):
+    if isinstance(exc, BlockFailure):       # one leaf's, rows unknown
         block, where, cause = exc.block, exc.where, exc.cause
     where = _user_frame(cause) or where
     filled = 0

@@ -21,9 +21,9 @@ import numpy as np
 import control
 
 from .diagram import flatten
+from .segment import BlockFailure
 
-__all__ = ['one_pass_system', 'OnePass', 'BudgetExceeded', 'Counter',
-           'LeafError']
+__all__ = ['one_pass_system', 'OnePass', 'BudgetExceeded', 'Counter']
 
 
 class BudgetExceeded(Exception):
@@ -32,14 +32,6 @@ class BudgetExceeded(Exception):
     def __init__(self, t):
         super().__init__(t)
         self.t = t
-
-
-class LeafError(Exception):
-    """A leaf block's callback raised: which leaf, which callback."""
-
-    def __init__(self, cause, block, where):
-        super().__init__(cause)
-        self.cause, self.block, self.where = cause, block, where
 
 
 class OnePass(NamedTuple):
@@ -177,7 +169,8 @@ def one_pass_system(sys, params=None, counter=None, diagram=None):
             try:
                 y[out] = fn(t, x[st], u, pk)
             except Exception as exc:
-                raise LeafError(exc, blocks[k].name, 'outfcn') from exc
+                raise BlockFailure(exc, t, 0, blocks[k].name,
+                                   'outfcn') from exc
         for k, feed in late:
             us[k] = feed(y)
         return y, us
@@ -195,7 +188,8 @@ def one_pass_system(sys, params=None, counter=None, diagram=None):
             try:
                 dx[st] = fn(t, x[st], us[k], pk)
             except Exception as exc:
-                raise LeafError(exc, blocks[k].name, 'updfcn') from exc
+                raise BlockFailure(exc, t, 0, blocks[k].name,
+                                   'updfcn') from exc
         return dx
 
     def outfcn(t, x, u, _):

@@ -18,7 +18,8 @@ __all__ = ['Segment', 'BlockFailure', 'stalled', 'exhausting', 'needed',
 #: Evaluations over which progress is measured to detect a stalled run.
 STALL_WINDOW = 10_000
 #: The pace (time per evaluation) of the last window, as a fraction of
-#: the run's mean pace, below which the step size counts as collapsed.
+#: the run's mean pace or its fastest window's (whichever is larger),
+#: below which the step size counts as collapsed.
 COLLAPSED = 1e-2
 
 
