@@ -9,6 +9,8 @@ feedthrough, events and parameters); `adsc_closed_loop` wires them with
 builds the paper's simulation cases.
 """
 
+from .exceptions import (AdscWarning, ParameterWarning, SolverWarning,
+                         EngineWarning, CacheWarning)
 from .blocks import Block
 from .fuzzy import FuzzyBasis, fuzzy_approximator
 from .plant import strict_feedback_plant
@@ -50,4 +52,6 @@ __all__ = [
     'param_keys', 'PaperCase',
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
     'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
+    'AdscWarning', 'ParameterWarning', 'SolverWarning', 'EngineWarning',
+    'CacheWarning',
 ]

@@ -43,6 +43,7 @@ import control
 from ._validate import (finite_float, nonnegative_float, positive_float,
                         time_function)
 from .blocks import Block, Kernel
+from .exceptions import ParameterWarning
 
 __all__ = ['actuator_fault', 'loss_of_effectiveness', 'bias',
            'lock_in_place', 'float_fault', 'saturation', 'dead_zone',
@@ -160,7 +161,7 @@ def _check_rho(rho, stacklevel):
     rho = positive_float("rho", rho)
     if rho > 1:
         warnings.warn(f"rho = {rho} > 1: the paper assumes 0 < rho <= 1",
-                      stacklevel=stacklevel + 1)
+                      ParameterWarning, stacklevel=stacklevel + 1)
     return rho
 
 
@@ -280,7 +281,7 @@ def loss_of_effectiveness(rho=0.5, t1=5.0, t2=None, **kwargs):
         rho_t, constants = None, (('rho', rho, positive_float),)
         if positive_float("rho", rho) > 1:
             warnings.warn(f"rho = {rho} > 1: a loss of effectiveness has "
-                          f"0 < rho <= 1", stacklevel=2)
+                          f"0 < rho <= 1", ParameterWarning, stacklevel=2)
     kernel = Kernel(_scale_kernel, pack=partial(
         _window_pack, keys=tuple(k for k, _, _ in constants)),
         calls=((rho_t, 't'),) if rho_t is not None else ())

@@ -20,6 +20,7 @@ import scipy
 import control
 
 from .blocks import Block
+from .exceptions import ParameterWarning
 from .engines.diagram import flatten, leaves
 from .engines.options import check_solver_options
 from .engines.python import BudgetExceeded, Counter, one_pass_system
@@ -241,7 +242,8 @@ def _events(diagram, leaf_params, T0, T1, extra):
                 warnings.warn(
                     f"block '{leaf.name}' resets its state at t = {when:g} "
                     f"s, before the run starts at {T0:g} s: its state in "
-                    f"initial_state is used as given", stacklevel=3)
+                    f"initial_state is used as given", ParameterWarning,
+                    stacklevel=3)
             elif when <= T1:
                 resets.setdefault(when, []).append((k, fn))
     times.update(float(b) for b in extra)

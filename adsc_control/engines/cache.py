@@ -29,15 +29,13 @@ import warnings
 import numpy as np
 
 from .._validate import Constant
+from ..exceptions import CacheWarning
 from .codegen import VERSION
 
 __all__ = ['cache_dir', 'fingerprint', 'write_once', 'store', 'recovering',
            'CacheWarning']
 
 
-class CacheWarning(UserWarning):
-    """The engine's disk cache was damaged or unusable, and worked around
-    (the run is not affected; only the time to compile)."""
 
 
 def _configured():

@@ -54,6 +54,7 @@ import warnings
 import numpy as np
 from numba import njit, types
 
+from ..exceptions import SolverWarning
 from .cache import recovering
 
 __all__ = ['integrate', 'integrate_compiled', 'solve', 'Solution',
@@ -719,7 +720,7 @@ def solve(rhs, out, t0, t_end, x0, p, tout, ny, rtol=1e-3, atol=1e-6,
         raise ValueError("Values in `tout` are not properly sorted.")
     if rtol < 100 * EPS:
         warnings.warn(f"`rtol` is too small; using {100 * EPS}.",
-                      stacklevel=2)
+                      SolverWarning, stacklevel=2)
     xs = np.full((tout.size, n), np.nan)
     ys = np.full((tout.size, int(ny)), np.nan)
     x_end = np.empty(n)

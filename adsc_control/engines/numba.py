@@ -48,6 +48,7 @@ except ImportError as exc:                              # pragma: no cover
     raise ImportError("engine='numba' needs numba: pip install numba") \
         from exc
 
+from ..exceptions import SolverWarning
 from . import dopri5
 from .cache import cache_dir
 from .codegen import NumbaCompileError
@@ -105,7 +106,7 @@ def _options(ivp, method, nstates):
     if rtol < 100 * _EPS:
         warnings.warn(f"At least one element of `rtol` is too small. "
                       f"Setting `rtol = np.maximum(rtol, {100 * _EPS})`.",
-                      stacklevel=4)
+                      SolverWarning, stacklevel=4)
     atol = np.array(ivp.get('atol', 1e-6), dtype=float).reshape(-1)
     max_step = float(ivp.get('max_step', np.inf))
     first = ivp.get('first_step')

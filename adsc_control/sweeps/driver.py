@@ -10,6 +10,7 @@ import pickle
 import warnings
 
 from ..cases import TOLERANCES
+from ..exceptions import EngineWarning
 from ..simulation import ENGINES
 from .dispatch import run, workers
 from .limits import check_memory, check_windows
@@ -45,7 +46,7 @@ def _engine(engine):
     if engine == 'numba' and importlib.util.find_spec('numba') is None:
         warnings.warn("numba is not installed: the sweep runs with "
                       "engine='python' (pip install numba for the "
-                      "compiled engine)", stacklevel=3)
+                      "compiled engine)", EngineWarning, stacklevel=3)
         return 'python'
     return engine
 
