@@ -323,7 +323,7 @@ def comparison_table():
     grid. The timings of the runs are left out."""
     from .baselines import case1_contenders, case1_scenarios, compare_case
     from .cases import paper_case
-    from .compare_cli import scenario_keys
+    from .cli.compare import scenario_keys
     case = paper_case(1)
     T = COMPARE_WINDOWS[-1][1]
     scenarios = []

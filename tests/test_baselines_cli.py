@@ -1,11 +1,12 @@
-"""``adsc-control compare``, from adsc_control.compare_cli."""
+"""``adsc-control compare``, from adsc_control.cli.compare."""
 
 import argparse
 import json
 
 import pytest
 
-from adsc_control import compare_cli
+from adsc_control.cli import compare as compare_cli
+from adsc_control.cli import main
 
 
 def parse(argv):
@@ -80,3 +81,14 @@ def test_bad_case_is_refused(capsys):
     with pytest.raises(SystemExit):
         parse(['compare', '--case', '2'])
     assert 'invalid choice' in capsys.readouterr().err
+
+
+def test_compare_through_main_checks_arguments_first(tmp_path, capsys):
+    out = tmp_path / 'never'
+    with pytest.raises(SystemExit) as exc:
+        main(['compare', '--out', str(out), '--orders', '0-2'])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        "adsc-control compare: error: argument --orders: orders must be a "
+        "range 'a-b' or a list 'a,b,c' of orders >= 1; got '0-2'")
+    assert not out.exists()         # nothing created for a bad command

@@ -1,4 +1,4 @@
-"""Command line: ``adsc-control compare --case 1 --out DIR``.
+"""``adsc-control compare --case 1 --out DIR``.
 
 Writes what notebook 07 shows: the complexity table of backstepping
 against DSC (``complexity.txt``, ``complexity.json``,
@@ -13,10 +13,10 @@ command-filtered backstepping (``bandwidth.txt``, ``.json``).
 Wired into ``adsc-control`` by `add_parser` and `run`.
 """
 
+import argparse
 import json
-import pathlib
-import sys
-import time
+
+from . import _common
 
 __all__ = ['add_parser', 'run', 'parse_orders', 'scenario_keys']
 
@@ -50,7 +50,7 @@ def parse_orders(text):
 def scenario_keys(scenario, only=None):
     """The controllers run under one scenario: `only`, or all of
     `CASE1_KEYS` but `_PAPER_ONLY` away from the paper's fault."""
-    from .baselines import CASE1_KEYS
+    from ..baselines import CASE1_KEYS
     if only is not None:
         return tuple(only)
     if scenario == 'paper fault':
@@ -60,12 +60,38 @@ def scenario_keys(scenario, only=None):
     return tuple(k for k in CASE1_KEYS if k not in _PAPER_ONLY)
 
 
+DESCRIPTION = """\
+Compare the paper's law (adaptive fuzzy DSC) with backstepping,
+command-filtered backstepping, no compensation and the opt-in variants
+(projection, saturation-aware) on a paper case, and write into --out:
+the complexity table of the laws by plant order (complexity.txt, .json,
+.png: size of the control law, time to generate it, cost per
+right-hand-side evaluation, backstepping against DSC) and, for each
+scenario of the case (the paper's fault, a rate limit, a saturation),
+the comparison of the controllers (compare_<scenario>.txt, .json, .png:
+max|e| and RMS e by window, peak |u|, control energy, the range of
+delta-hat, evaluations). The tables are printed too. The runs are
+converged (rtol 1e-6, atol 1e-9, figures on a fine grid) unless --loose;
+--sweep adds the filter-bandwidth sweep (bandwidth.txt, .json)."""
+
+EPILOG = """\
+examples:
+  adsc-control compare --out cmp                 every controller, 2-6
+  adsc-control compare --controllers paper,backstepping --t-final 10
+  adsc-control compare --orders 2-7 --sweep      the tables of README
+
+exit status: 0 on success; 2 for bad arguments or an --out folder that
+cannot be created or written."""
+
+
 def add_parser(subparsers):
     """Add the ``compare`` subcommand to an argparse `subparsers`."""
     p = subparsers.add_parser(
         'compare', help="compare the paper's law with backstepping, "
         "command-filtered backstepping, no compensation and the opt-in "
-        "variants; write tables (TXT, JSON) and figures (PNG)")
+        "variants; write tables (TXT, JSON) and figures (PNG)",
+        description=DESCRIPTION, epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument('--case', type=int, default=1, choices=CASES,
                    help="which case (default 1)")
     p.add_argument('--out', default='figures', metavar='DIR',
@@ -107,17 +133,11 @@ def _slug(name):
 
 def run(args, stream=None):
     """Run the ``compare`` subcommand; return the exit status (0)."""
-    stream = sys.stdout if stream is None else stream
-    import matplotlib
-    matplotlib.use('Agg')
-    from .cli import check_out
-    from .cases import paper_case
-    from .baselines import (case1_contenders, case1_scenarios, compare_case,
-                            complexity_table, bandwidth_sweep, CASE1_KEYS)
+    _common.use_agg()
+    from ..cases import paper_case
+    from ..baselines import (case1_contenders, case1_scenarios, compare_case,
+                             complexity_table, bandwidth_sweep, CASE1_KEYS)
 
-    message = check_out(args.out)
-    if message is not None:
-        args.subparser.error(message)
     try:
         orders = parse_orders(args.orders)
     except ValueError as exc:
@@ -137,47 +157,47 @@ def run(args, stream=None):
     if not args.saturation_limit > 0:
         args.subparser.error(f"argument --saturation-limit: must be "
                              f"positive; got {args.saturation_limit!r}")
-    out = pathlib.Path(args.out)
-    begin = time.perf_counter()
+    out = _common.require_out(args.subparser, args.out)
+    total = _common.Stopwatch()
     look = dict(tolerance='scipy', fine=False) if args.loose else {}
-    print(f"complexity of the laws, orders {orders[0]}..{orders[-1]} ...",
-          file=stream, flush=True)
+    _common.say(stream, f"complexity of the laws, orders "
+                f"{orders[0]}..{orders[-1]} ...")
     table = complexity_table(orders)
     (out / 'complexity.txt').write_text(table.format() + "\n")
     (out / 'complexity.json').write_text(
         json.dumps(table.as_dict(), indent=2) + "\n")
     table.figure().savefig(out / 'complexity.png', dpi=100)
-    print(table.format(), file=stream, flush=True)
+    _common.say(stream, table.format())
 
     case = paper_case(args.case)
     T = args.t_final
     windows = [(0.0, 2.0), (2.0, 5.0), (5.0, T), (2.0, T)]
     for name, fault in case1_scenarios(args.saturation_limit).items():
-        print(f"\ncase {args.case}, {name}: simulating 0..{T:g} s ...",
-              file=stream, flush=True)
-        start = time.perf_counter()
+        _common.say(stream, f"\ncase {args.case}, {name}: simulating "
+                    f"0..{T:g} s ...")
+        watch = _common.Stopwatch()
         result = compare_case(case, case1_contenders(
                                   case.design, fault,
                                   only=scenario_keys(name, only)),
                               fault=fault, t_final=T, windows=windows,
                               title=f"case {args.case}, {name}",
                               engine=args.engine, **look)
-        wall = time.perf_counter() - start
+        wall = watch.elapsed()
         slug = _slug(name)
         (out / f'compare_{slug}.txt').write_text(result.format() + "\n")
         (out / f'compare_{slug}.json').write_text(
             json.dumps(result.as_dict(), indent=2) + "\n")
         result.figure().savefig(out / f'compare_{slug}.png', dpi=100)
-        print(result.format(), file=stream)
-        print(f"({wall:.1f} s)", file=stream, flush=True)
+        _common.say(stream, result.format())
+        _common.say(stream, f"({wall:.1f} s)")
     if args.sweep:
-        print(f"\ncase {args.case}, paper fault: filter bandwidths ...",
-              file=stream, flush=True)
+        _common.say(stream, f"\ncase {args.case}, paper fault: filter "
+                    f"bandwidths ...")
         sweep = bandwidth_sweep(case, t_final=T, engine=args.engine,
                                 window=(2.0, T), **look)
         (out / 'bandwidth.txt').write_text(sweep.format() + "\n")
         (out / 'bandwidth.json').write_text(
             json.dumps(sweep.as_dict(), indent=2) + "\n")
-        print(sweep.format(), file=stream, flush=True)
-    print(f"\ntotal {time.perf_counter() - begin:.1f} s", file=stream)
-    return 0
+        _common.say(stream, sweep.format())
+    _common.say(stream, f"\ntotal {total.elapsed():.1f} s")
+    return _common.EXIT_OK
