@@ -7,6 +7,7 @@ whenever Sphinx reads them (every page on a clean build; on a rebuild, the
 pages that changed: ``-E`` rereads all).
 """
 
+import os
 import pathlib
 import sys
 
@@ -24,11 +25,15 @@ release = version = adsc_control.__version__
 
 extensions = [
     'sphinx.ext.autodoc',
-    'sphinx.ext.mathjax',
     'numpydoc',
     'myst_nb',
     'adsc_docs',
+    'mathml',
 ]
+
+# maths as MathML made at build time (docs/_ext/mathml.py): no script, no
+# network
+html_math_renderer = 'mathml'
 
 exclude_patterns = ['_build', '**.ipynb_checkpoints', 'Thumbs.db',
                     '.DS_Store']
@@ -47,6 +52,10 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_execution_in_temp = False
 nb_merge_streams = True
+# the test suite builds from a copy of docs/ whose notebooks it executed
+# already (tests/conftest.py): they are rendered as they are
+if os.environ.get('ADSC_DOCS_NOTEBOOKS_EXECUTED'):
+    nb_execution_excludepatterns = ['notebooks/*']
 
 # -- autodoc and numpydoc -----------------------------------------------------
 # members are chosen per module by the api-modules directive (_ext)

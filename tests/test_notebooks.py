@@ -3,13 +3,14 @@ files of the repository.
 
 A code cell meant to show figures carries the cell tag ``figure`` and the
 number of images it shows as ``metadata["images"]`` (default 1).
+
+Each notebook is executed once per session (the ``notebook_runs`` fixture
+of conftest.py); the docs build renders the same executed copies.
 """
 
-import functools
 import pathlib
 import re
 
-import nbclient
 import nbformat
 import pytest
 
@@ -24,28 +25,6 @@ FILE = re.compile(r"(?<![\w./:-])([\w./-]*\w\.(?:md|py|ipynb|json|png|txt|toml"
                   r"|csv|cfg|rst|pdf|html))\b")
 #: ... or the target of a markdown link.
 LINK = re.compile(r"\]\(([^)\s]+)\)")
-
-
-@functools.lru_cache(maxsize=None)
-def _execute(path):
-    nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(
-        nb, timeout=300, kernel_name="python3",
-        resources={"metadata": {"path": str(path.parent)}})
-    try:
-        client.execute()
-    except nbclient.exceptions.CellExecutionError as exc:
-        return nb, exc
-    return nb, None
-
-
-def executed(path):
-    """The notebook at `path`, executed once per test session; raises
-    CellExecutionError if a cell fails."""
-    nb, error = _execute(path)
-    if error is not None:
-        raise error
-    return nb
 
 
 def is_figure_cell(cell):
@@ -64,9 +43,10 @@ def test_all_notebooks_found():
         assert expected in names
 
 
+@pytest.mark.xdist_group("notebooks")
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_runs_top_to_bottom(path):
-    nb = executed(path)
+def test_notebook_runs_top_to_bottom(path, notebook_runs):
+    nb = notebook_runs.executed(path)
     errors = [o for c in nb.cells if c.cell_type == "code"
               for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors
@@ -88,11 +68,12 @@ def test_cells_that_draw_are_tagged(path):
             assert int(c.metadata.get("images", 1)) >= 1
 
 
+@pytest.mark.xdist_group("notebooks")
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_figure_cells_show_their_images(path):
+def test_figure_cells_show_their_images(path, notebook_runs):
     """Each tagged cell shows exactly its images (PNG) in a default kernel;
     no other cell shows any."""
-    nb = executed(path)
+    nb = notebook_runs.executed(path)
     for i, c in enumerate(nb.cells):
         if c.cell_type != "code":
             continue

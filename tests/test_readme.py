@@ -23,10 +23,16 @@ def test_readme_example_runs(code):
 
 
 def test_readme_commands_are_the_ci_ones():
+    """README's test command installs what CI installs and runs pytest as
+    CI does."""
     ci = (ROOT / ".ci" / "run").read_text()
-    assert 'pip install -e ".[test]"' in README
-    assert "-m pytest" in README and "-m pytest" in ci
-    assert ".[test]" in ci
+    command = re.search(r'pip install -e "(\.\[[\w,]+\])" && '
+                        r'\.venv/bin/python -m pytest\n', README)
+    assert command, "README gives no test command"
+    extras = command.group(1)
+    assert {"test", "docs"} <= set(extras[2:-1].split(","))
+    assert f'pip install --quiet -e "{extras}"' in ci
+    assert re.search(r"^\.venv/bin/python -m pytest$", ci, flags=re.M)
 
 
 def test_readme_points_only_at_files_in_the_repo():
