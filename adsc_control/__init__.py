@@ -28,6 +28,7 @@ from .sweeps import sweep, grid, random_faults, ClosedLoop, SerialExecutor
 from .theory import stability_conditions
 from .explore import explore
 from .convergence import convergence
+from .diagram import block_diagram
 from . import faults, figures, metrics, plants, sweeps
 
 __version__ = "0.2.0"
@@ -53,5 +54,5 @@ __all__ = [
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
     'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
     'AdscWarning', 'ParameterWarning', 'SolverWarning', 'EngineWarning',
-    'CacheWarning',
+    'CacheWarning', 'block_diagram',
 ]
