@@ -61,6 +61,101 @@ def test_table_text_json_and_figure(short):
         assert ax.get_ylabel() and '(' in ax.get_ylabel()
     assert fig.axes[1].get_xlabel() == 'time t (s)'
     assert len(fig.axes[0].lines) == 2
+    assert fig.axes[0].get_title() == 'short'
+
+
+# -- the figures' layout ---------------------------------------------------------
+
+def _drawn(fig):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    FigureCanvasAgg(fig).draw()
+    return fig
+
+
+def _boxes(fig, ax):
+    """The area of `ax`, its axis labels and its tick labels (pixels)."""
+    renderer = fig.canvas.get_renderer()
+    return [ax.get_window_extent()] + [
+        t.get_window_extent(renderer)
+        for t in (ax.xaxis.label, ax.yaxis.label, *ax.get_xticklabels(),
+                  *ax.get_yticklabels())
+        if t.get_visible() and t.get_text()]
+
+
+def _check_layout(fig):
+    """Each y-label within its own axes' height and clear of the other
+    axes; legends clear of every axes and its labels; the title centred
+    over the axes it names."""
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        label = ax.yaxis.label.get_window_extent(renderer)
+        box = ax.get_window_extent()
+        assert label.y0 >= box.y0 - 1 and label.y1 <= box.y1 + 1, \
+            ax.get_ylabel()
+        for other in fig.axes:
+            if other is not ax:
+                for part in _boxes(fig, other):
+                    assert not label.overlaps(part), ax.get_ylabel()
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes
+                                   if ax.get_legend() is not None]
+    assert legends
+    for legend in legends:
+        box = legend.get_window_extent()
+        for ax in fig.axes:
+            for part in _boxes(fig, ax):
+                assert not box.overlaps(part)
+            for line in ax.lines:
+                # the points drawn: those outside the axes are clipped
+                xy = line.get_transform().transform(line.get_xydata())
+                assert not box.count_contains(xy[_inside(ax.bbox, xy)]), \
+                    line.get_label()
+
+
+def _inside(box, xy):
+    return ((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1)
+            & (xy[:, 1] >= box.y0) & (xy[:, 1] <= box.y1))
+
+
+def _marker(ax):
+    return [line for line in ax.lines if 't_1' in line.get_label()]
+
+
+def test_comparison_figure_layout(short):
+    fig = _drawn(short.figure())
+    _check_layout(fig)
+    top = fig.axes[0]
+    title, box = top.title.get_window_extent(), top.get_window_extent()
+    assert abs((title.x0 + title.x1) / 2 - (box.x0 + box.x1) / 2) < 2.0
+    # a 2 s run of Case 1 ends before its fault: no marker
+    assert not any(_marker(ax) for ax in fig.axes)
+
+
+def test_comparison_figure_marks_the_fault(case1, case1_response):
+    res = bl.Comparison(
+        rows=(dict(name='paper', success=True, t_end=case1.t_final),),
+        responses={'paper': case1_response}, title='Case 1')
+    t1 = case1.fault.params['t1']
+    for given, expected in ((None, t1), (7.5, 7.5)):
+        fig = _drawn(res.figure(t1=given))
+        _check_layout(fig)
+        for ax in fig.axes:
+            (marker,) = _marker(ax)
+            assert list(marker.get_xdata()) == [expected, expected]
+        labels = [t.get_text() for t in fig.legends[0].get_texts()]
+        assert f'fault at $t_1$ = {expected:g} s' in labels
+
+
+def test_bandwidth_sweep_figure_layout():
+    rows = tuple(dict(law=law, bandwidth=w, parameter=p, max_abs_e=e,
+                      rhs_evaluations=n, success=True)
+                 for law, w, p, e, n in (
+                     ('paper', 50.0, 0.02, 0.010, 1000),
+                     ('paper', 100.0, 0.01, 0.012, 1500),
+                     ('command-filtered', 50.0, 67.0, 0.10, 2000),
+                     ('command-filtered', 100.0, 134.0, 0.07, 3000)))
+    sweep = bl.BandwidthSweep(bandwidths=(50.0, 100.0), window=(2.0, 20.0),
+                              rows=rows)
+    _check_layout(_drawn(sweep.figure()))
 
 
 def test_a_run_that_stops_is_reported(case1):

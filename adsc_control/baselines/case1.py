@@ -290,12 +290,16 @@ class BandwidthSweep:
                           style, label=label)
             ax_n.loglog(self.bandwidths, self.column(law, 'rhs_evaluations'),
                         style, label=label)
-        ax_e.set_ylabel(f'max|e| on [{a:g}, {b:g}] s (dimensionless)')
-        ax_n.set_ylabel('right-hand-side evaluations (count)')
+        # two lines each: one would spill past its axes
+        ax_e.set_ylabel(f'max|e| on [{a:g}, {b:g}] s\n(dimensionless)')
+        ax_n.set_ylabel('right-hand-side evaluations\n(count)')
         for ax in (ax_e, ax_n):
             ax.set_xlabel('filter bandwidth ω_b (rad/s, -3 dB)')
             ax.grid(True, which='both', alpha=0.3)
-        ax_e.legend(fontsize='small')
+        # one legend under both axes: it hides no point, and the title
+        # stays centred over the two axes
+        fig.legend(handles=ax_e.get_legend_handles_labels()[0],
+                   loc='outside lower center', ncols=2, fontsize='small')
         fig.suptitle('The paper\'s law and command-filtered backstepping at '
                      'the same filter bandwidth')
         return fig

@@ -204,19 +204,26 @@ class Comparison:
             records.append(rec)
         return pd.DataFrame.from_records(records)
 
-    def figure(self, title=None):
+    def figure(self, title=None, t1=None):
         """Overlay of e = y - y_d and u of every controller (a Figure).
 
         The error axis is limited to what the runs that finished show
         after the first second, the control axis to twice the median
         run's 99th percentile of |u| then: a diverging or winding-up run
-        leaves through the edge.
+        leaves through the edge. The title sits over the axes, the legend
+        under them. The fault onset `t1` (s) is marked on both axes; None
+        (default) marks the earliest onset that
+        `adsc_control.figures.fault_onset` reads from the runs (none if no
+        run shows a fault): give the fault's ``t1`` for a fault that does
+        not act at once, such as a saturation before |u| reaches its
+        limit.
         """
         import matplotlib.figure
-        fig = matplotlib.figure.Figure(figsize=(9, 5.6),
+        from ..figures import fault_onset, mark_fault
+        fig = matplotlib.figure.Figure(figsize=(9, 7),
                                        layout='constrained')
         ax_e, ax_u = fig.subplots(2, 1, sharex=True)
-        e_lim, u_levels = 0.0, []
+        e_lim, u_levels, onsets = 0.0, [], []
         for r in self.rows:
             resp = self.responses[r['name']]
             t = resp.time
@@ -231,20 +238,30 @@ class Comparison:
                 e_lim = max(e_lim, float(np.abs(e[late]).max()))
             if late.any() and np.isfinite(u[late]).all():
                 u_levels.append(float(np.percentile(np.abs(u[late]), 99)))
+            if t1 is None and t.size:
+                onset = fault_onset(resp)
+                if onset is not None:
+                    onsets.append(onset)
         e_lim = 1.3 * e_lim if e_lim > 0 else 1.0
         # the median run's level: a winding-up law leaves through the edge
         u_lim = 2.0 * float(np.median(u_levels)) if u_levels else 100.0
         u_lim = u_lim if u_lim > 0 else 1.0
         ax_e.set_ylim(-e_lim, e_lim)
         ax_u.set_ylim(-u_lim, u_lim)
-        ax_e.set_ylabel('tracking error e = y - y_d (dimensionless)')
-        ax_u.set_ylabel('control u (dimensionless)')
+        # two short lines each: a long label spills past its axes
+        ax_e.set_ylabel('tracking error $e = y - y_d$\n(dimensionless)')
+        ax_u.set_ylabel('control $u$\n(dimensionless)')
         ax_u.set_xlabel('time t (s)')
+        onset = min(onsets) if t1 is None and onsets else t1
         for ax in (ax_e, ax_u):
             ax.grid(True, alpha=0.3)
-        ax_e.legend(loc='upper left', bbox_to_anchor=(1.01, 1.0),
-                    fontsize='small')
-        fig.suptitle(title or self.title or 'comparison')
+            if onset is not None:
+                mark_fault(ax, float(onset))
+        # one legend for both axes, under them: no curve is hidden, the
+        # axes keep the figure's width and the title stays over them
+        fig.legend(handles=ax_e.get_legend_handles_labels()[0],
+                   loc='outside lower center', ncols=2, fontsize='small')
+        ax_e.set_title(title or self.title or 'comparison')
         return fig
 
 
