@@ -187,7 +187,8 @@ def run(args, stream=None):
         (out / f'compare_{slug}.txt').write_text(result.format() + "\n")
         (out / f'compare_{slug}.json').write_text(
             json.dumps(result.as_dict(), indent=2) + "\n")
-        result.figure().savefig(out / f'compare_{slug}.png', dpi=100)
+        result.figure(t1=fault.params.get('t1')).savefig(
+            out / f'compare_{slug}.png', dpi=100)
         _common.say(stream, result.format())
         _common.say(stream, f"({wall:.1f} s)")
     if args.sweep:
