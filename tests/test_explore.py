@@ -4,10 +4,14 @@ parameter key is an error naming the closest keys, a clamped or refused
 value is a note, and the figures it shows are those of
 `PaperCase.simulate` whatever its output step."""
 
+import ast
 import dataclasses
 import importlib
+import io
 import math
+import pathlib
 import re
+import subprocess
 import sys
 
 import numpy as np
@@ -22,9 +26,12 @@ from adsc_control.explore import (DEFAULT_FAULTS, FAULT_LABELS, TOLERANCE,
                                   slider_range)
 from adsc_control.metrics import case_metrics
 
-# the module (once the package exports the function, ``adsc_control.explore``
-# the attribute is the function)
+# the package (``adsc_control.explore`` the attribute is the function, as
+# the package exports it) and the modules whose names the tests replace
 explore_module = importlib.import_module('adsc_control.explore')
+runs_module = importlib.import_module('adsc_control.explore.runs')
+explorer_module = importlib.import_module('adsc_control.explore.explorer')
+controls_module = importlib.import_module('adsc_control.explore._controls')
 
 
 def engine_with_steps():
@@ -250,7 +257,7 @@ def test_a_rejected_combination_shows_its_message(ex):
 
 
 def test_python_fallback_when_the_compiled_engine_raises(monkeypatch):
-    real = explore_module.simulate
+    real = runs_module.simulate
     calls = []
 
     def fake(*args, engine='python', **kwargs):
@@ -259,8 +266,8 @@ def test_python_fallback_when_the_compiled_engine_raises(monkeypatch):
             raise TypeError("cannot compile this block")
         return real(*args, engine=engine, **kwargs)
 
-    monkeypatch.setattr(explore_module, 'simulate', fake)
-    monkeypatch.setattr(explore_module, 'available_engine',
+    monkeypatch.setattr(runs_module, 'simulate', fake)
+    monkeypatch.setattr(explorer_module, 'available_engine',
                         lambda preferred='auto': 'numba')
     # 2 s of Case 1: two runs on the python engine
     ex = Explorer(dataclasses.replace(ac.paper_case(1), t_final=2.0))
@@ -317,9 +324,8 @@ def test_params_with_an_unknown_key_are_refused_before_any_widget(
     def no_widgets(*args, **kwargs):
         raise AssertionError("a widget was built")
 
-    monkeypatch.setattr(explore_module, '_checked_slider', no_widgets,
-                        raising=False)
-    monkeypatch.setattr(explore_module, 'simulate', no_widgets)
+    monkeypatch.setattr(controls_module, '_checked_slider', no_widgets)
+    monkeypatch.setattr(runs_module, 'simulate', no_widgets)
     with pytest.raises(ValueError, match=r"params has unknown key 'tau_3' "
                        r"\(closest: 'tau3', 'tau2'.*adsc_control\."
                        r"PARAMETERS"):
@@ -379,7 +385,7 @@ def test_a_typed_value_beyond_the_range_is_clamped_with_a_note(ex):
 def test_nan_is_refused_with_a_note_and_no_run(ex, monkeypatch):
     response, count = ex.response, ex.redraws
     runs = []
-    monkeypatch.setattr(explore_module, 'simulate',
+    monkeypatch.setattr(runs_module, 'simulate',
                         lambda *a, **k: runs.append(k) or None)
     refused = ("tau3 = nan is not a number: refused; tau3 stays 0.02 and "
                "the loop was not rerun")
@@ -429,3 +435,201 @@ def test_figures_are_those_of_paper_case_simulate(ex, paper_run, step):
     assert (lo, hi) == pytest.approx(ref['delta_hat_range'], rel=0.01)
     assert m['steps'] and ref['steps'] and "accepted steps" in \
         ex.status.value
+
+
+# -- the package's shape ------------------------------------------------------
+
+PACKAGE = pathlib.Path(explore_module.__file__).parent
+
+#: At most this many lines per module of the explorer, per method of its
+#: classes (docstring aside), and of code in the `Explorer` class
+#: (docstrings aside).
+MODULE_LINES, METHOD_LINES, EXPLORER_CODE_LINES = 400, 30, 200
+
+
+def docstring_lines(node):
+    """Lines of the docstring of a class or function node (0: none)."""
+    body = node.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(
+            body[0].value, ast.Constant) and isinstance(body[0].value.value,
+                                                        str):
+        return body[0].end_lineno - body[0].lineno + 1
+    return 0
+
+
+def methods(tree):
+    """(class, method, lines of its body without the docstring) of every
+    method of every class in `tree`."""
+    for cls in ast.walk(tree):
+        if not isinstance(cls, ast.ClassDef):
+            continue
+        for fn in cls.body:
+            if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = (fn.end_lineno - fn.body[0].lineno + 1
+                         - docstring_lines(fn))
+                yield cls.name, fn.name, lines
+
+
+def test_the_explorer_is_a_package_of_short_modules():
+    files = sorted(PACKAGE.glob('*.py'))
+    assert len(files) >= 5
+    long = {f.name: n for f in files
+            if (n := len(f.read_text().splitlines())) > MODULE_LINES}
+    assert not long, f"modules over {MODULE_LINES} lines: {long}"
+
+
+def test_the_methods_of_the_explorer_classes_are_short():
+    long = []
+    for path in sorted(PACKAGE.glob('*.py')):
+        for cls, name, lines in methods(ast.parse(path.read_text())):
+            if lines > METHOD_LINES:
+                long.append(f"{path.name}: {cls}.{name} ({lines} lines)")
+    assert not long, f"methods over {METHOD_LINES} lines: {long}"
+
+
+def test_the_explorer_class_only_wires_its_parts():
+    tree = ast.parse((PACKAGE / 'explorer.py').read_text())
+    cls, = (n for n in tree.body
+            if isinstance(n, ast.ClassDef) and n.name == 'Explorer')
+    docs = docstring_lines(cls) + sum(
+        docstring_lines(f) for f in cls.body
+        if isinstance(f, (ast.FunctionDef, ast.AsyncFunctionDef)))
+    code = cls.end_lineno - cls.lineno + 1 - docs
+    assert code <= EXPLORER_CODE_LINES, code
+    # the parts are objects of their own, not methods of the explorer
+    names = {f.name for f in cls.body if isinstance(f, ast.FunctionDef)}
+    assert not names & {'_slider', 'install_fault', '_typed', 'run',
+                        '_simulate', 'png', '_scale', '_held'}
+
+
+def test_the_package_keeps_the_names_of_the_module():
+    assert ac.explore is explore is explore_module.explore
+    assert callable(ac.explore) and ac.explore.__name__ == 'explore'
+    assert set(explore_module.__all__) == {
+        'explore', 'Explorer', 'FAULT_LABELS', 'DEFAULT_FAULTS',
+        'MAX_EVALUATIONS', 'TOLERANCE', 'slider_range', 'available_engine'}
+    for name in explore_module.__all__:
+        assert getattr(explore_module, name) is not None, name
+    # each public name has one home among the public modules
+    options = importlib.import_module('adsc_control.explore.options')
+    assert options.FAULT_LABELS is FAULT_LABELS
+    assert runs_module.TOLERANCE == TOLERANCE == 'converged'
+    assert explorer_module.Explorer is Explorer
+
+
+def test_importing_the_explorer_does_not_import_ipywidgets():
+    code = ("import sys, adsc_control, adsc_control.explore; "
+            "from adsc_control.explore import Explorer, explore; "
+            "print(sorted(m for m in ('ipywidgets', 'traitlets') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == '[]'
+
+
+# -- the schedule of runs -----------------------------------------------------
+
+def test_a_batch_of_changes_makes_one_run_and_notes_wait_for_it():
+    schedule_module = importlib.import_module('adsc_control.explore._schedule')
+    state, runs, shown = [0], [], []
+    sched = schedule_module._Schedule(
+        run=lambda: (runs.append(sched.take_notes()), sched.starting()),
+        show_notes=lambda: shown.append(sched.take_notes()),
+        state=lambda: state[0])
+    sched.starting()
+    sched.changed()                              # one change: one run
+    assert runs == [None]
+    with sched.hold():
+        state[0] = 1
+        sched.note('a clamped', True)
+        sched.changed()                          # held: no run yet
+        sched.note('b refused', False)           # held: not shown yet
+        assert sched.held and runs == [None] and shown == []
+    sched.settle()
+    assert runs == [None, 'a clamped; b refused'] and shown == []
+    sched.note('c refused', False)               # no run follows: shown
+    assert shown == ['c refused']
+    with sched.hold():
+        sched.note('d refused', False)
+    sched.settle()                               # nothing changed: no run
+    assert runs == [None, 'a clamped; b refused']
+    assert shown == ['c refused', 'd refused']
+
+
+# -- the figure ---------------------------------------------------------------
+
+def rgba(png):
+    """The pixels of PNG bytes."""
+    from PIL import Image
+    return np.asarray(Image.open(io.BytesIO(png)).convert('RGBA'))
+
+
+def default_pixels(ex):
+    """The pixels of the explorer's figure as matplotlib draws it with its
+    defaults: titles placed by matplotlib, every text drawn, Pillow's
+    default compression."""
+    fig = ex.figure
+    if not all(hasattr(ax, '_autotitlepos') for ax in fig.axes):
+        pytest.skip("this matplotlib places titles otherwise")
+    saved = [ax._autotitlepos for ax in fig.axes]
+    try:
+        for ax in fig.axes:
+            ax._autotitlepos = True              # matplotlib's own placing
+        buffer = io.BytesIO()
+        fig.savefig(buffer, format='png', dpi=ex.dpi)
+    finally:
+        for ax, auto in zip(fig.axes, saved):
+            ax._autotitlepos = auto
+    return rgba(buffer.getvalue())
+
+
+@pytest.mark.parametrize("changes", [dict(tau3=0.04), dict(c1=1.0),
+                                     dict(fault='bias'), dict(horizon=8.0)])
+def test_the_figure_is_what_matplotlib_would_draw_by_default(ex, changes):
+    """The redraw's short cuts (titles at a fixed height, texts pasted from
+    the last render, fast PNG compression) leave every pixel as
+    matplotlib's defaults draw it."""
+    ex.set(tau3=0.03)
+    ex.set(**changes)
+    assert ex._plots._texts.pasted >= 3         # the short cut was taken
+    np.testing.assert_array_equal(rgba(ex.image.value), default_pixels(ex))
+
+
+def test_a_text_with_something_over_it_is_drawn_as_usual(ex):
+    """Where anything else is drawn in the region of a pasted text, the
+    figure is drawn as matplotlib draws it, and nothing is pasted."""
+    ex.set(tau3=0.03)
+    fig = ex.figure
+    mark = fig.text(0.5, 0.975, 'x', color='red')   # on the title
+    try:
+        png = ex._plots.png()
+        assert ex._plots._texts.pasted == 0
+        np.testing.assert_array_equal(rgba(png), default_pixels(ex))
+    finally:
+        mark.remove()
+    ex._plots.png()
+    assert ex._plots._texts.pasted == 0         # new pixels kept, ...
+    ex._plots.png()
+    assert ex._plots._texts.pasted >= 5         # ... then pasted
+
+
+def test_a_panel_that_is_not_rescaled_does_not_say_it_is(ex):
+    """A run that ends by t = 1 s (the horizon at its minimum, or a
+    rejected run) leaves e and u scaled to the whole run, without the title
+    'scaled to t ≥ 1 s' of an earlier run."""
+    e_axes, u_axes = ex._plots.axes['e'], ex._plots.axes['u']
+    assert e_axes.get_title(loc='right') == 'scaled to t ≥ 1 s'
+    ex.set(horizon=1.0)
+    assert e_axes.get_title(loc='right') == u_axes.get_title(
+        loc='right') == ''
+    ex.set(horizon=20.0)
+    assert u_axes.get_title(loc='right') == 'scaled to t ≥ 1 s'
+    ex.set(fault='saturation', t1=5.0, t2=3.0)   # rejected: empty panels
+    assert ex.response is None and e_axes.get_title(loc='right') == ''
+
+
+def test_a_redraw_reports_its_parts(ex):
+    ex.set(c1=3.0)
+    assert set(ex.timings) == {'simulate', 'draw', 'total', 'figures',
+                               'plot', 'render', 'status'}
+    assert all(value >= 0 for value in ex.timings.values())
