@@ -29,7 +29,9 @@ from .theory import stability_conditions
 from .explore import explore
 from .convergence import convergence
 from .diagram import block_diagram
-from . import faults, figures, metrics, plants, sweeps
+from .rbf import RBFBasis, rbf_approximator, rbf_approximators
+from .lyapunov import lyapunov_view, LyapunovView
+from . import faults, figures, lyapunov, metrics, plants, rbf, sweeps
 
 __version__ = "0.2.0"
 
@@ -54,5 +56,6 @@ __all__ = [
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
     'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
     'AdscWarning', 'ParameterWarning', 'SolverWarning', 'EngineWarning',
-    'CacheWarning', 'block_diagram',
+    'CacheWarning', 'block_diagram', 'RBFBasis', 'rbf_approximator',
+    'rbf_approximators', 'lyapunov_view', 'LyapunovView',
 ]
