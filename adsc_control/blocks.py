@@ -184,6 +184,14 @@ class Kernel:
     key : str
         What the kernel computes, for the engine's cache (the names of
         the functions by default).
+    shared : tuple or None
+        ``(key, size)``: every block of a diagram whose kernel declares
+        an equal (hashable) `key` gets one more array, the same for all
+        of them, of the sum of their sizes (a number, or
+        ``size(params)``), zero at the start of a run, passed to
+        `output` as an eighth argument ``z``: a memo of values that
+        depend only on what the key says (the approximators of one rule
+        grid share the memberships of their common inputs).
     """
 
     output: object
@@ -192,6 +200,7 @@ class Kernel:
     calls: tuple = ()
     scratch: object = 0
     key: str = ''
+    shared: object = None
 
 
 class Block(control.NonlinearIOSystem):

@@ -290,6 +290,33 @@ def _kernel_row(x, p, row):
         row[k] = row[k] / total
 
 
+def _kernel_row_shared(x, p, row, z):
+    """`_kernel_row`, through the memo z that the approximators of one
+    grid share: z[0] counts the rows stored, then (x, row) entries, the
+    oldest replaced first. A row depends on x and the grid alone, so a
+    stored row of an equal x is the row (a NaN x never matches)."""
+    if z.size == 0:
+        _kernel_row(x, p, row)
+        return
+    m = row.size
+    stride = m + 1
+    room = (z.size - 1) // stride
+    n = int(z[0])
+    for e in range(min(n, room)):
+        b = 1 + e * stride
+        if z[b] == x:
+            for k in range(m):
+                row[k] = z[b + 1 + k]
+            return
+    _kernel_row(x, p, row)
+    if room > 0:
+        b = 1 + (n % room) * stride
+        z[b] = x
+        for k in range(m):
+            z[b + 1 + k] = row[k]
+        z[0] = n + 1.0
+
+
 def _kernel_dot(a, b):
     """Σ a_k b_k, in four partial sums (the loop need not wait)."""
     n = a.size
@@ -315,12 +342,19 @@ def _kernel_kron(src, size, row, dst):
 
 def _approx_kernel_output(t, theta, u, p, c, w, y):
     """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5); ξ_i stays in w for the update."""
+    _approx_kernel_output_shared(t, theta, u, p, c, w, y, w[:0])
+
+
+def _approx_kernel_output_shared(t, theta, u, p, c, w, y, z):
+    """`_approx_kernel_output`, the memberships read from and kept in z,
+    which the approximators of this grid share (`Kernel.shared`; size 0:
+    none)."""
     nx, m, M = int(p[0]), int(p[1]), int(p[2])
     rows = w[:nx * m]                   # row j: the memberships of x_(j+1)
     xi = w[nx * m:nx * m + M]
     spare = w[nx * m + M:nx * m + M + M // m]
     for j in range(nx):
-        _kernel_row(u[j], p, rows[j * m:(j + 1) * m])
+        _kernel_row_shared(u[j], p, rows[j * m:(j + 1) * m], z)
     # ξ_i = kron(row_1, ..., row_(n_x)), one factor at a time from [1];
     # the partial products alternate between spare and xi so that the
     # last lands in xi, and θ̂ᵀξ is summed while that one is formed
@@ -454,11 +488,16 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
     return Block(law.update, law.output,
                  feedthrough=kwargs['inputs'][:nx],   # f̂_i: x̄_i, not S_i
                  validate=partial(_approx_validate, keys=keys, size=size),
-                 kernel=Kernel(_approx_kernel_output, _approx_kernel_update,
+                 kernel=Kernel(_approx_kernel_output_shared,
+                               _approx_kernel_update,
                                partial(_approx_pack, **static),
                                scratch=partial(_approx_scratch, keys=keys,
                                                nx=nx, m=basis.centers.size,
-                                               size=size)),
+                                               size=size),
+                               shared=(('fuzzy memberships',
+                                        tuple(basis._grid.centers),
+                                        basis._grid.width),
+                                       1 + nx * (basis.centers.size + 1))),
                  **kwargs)
 
 

@@ -8,31 +8,27 @@ budget around the right-hand side it integrates, and turns every way a run
 can go wrong into a `SimulationError` that says what and when.
 """
 
-import copy
 import difflib
 import math
 import numbers
-import os
 import warnings
+
 import numpy as np
-import scipy
 
 import control
 
 from .blocks import Block
 from .exceptions import ParameterWarning
+from .engines import ENGINES, runner as engine_runner
 from .engines.diagram import flatten, leaves
 from .engines.options import check_solver_options
-from .engines.python import BudgetExceeded, Counter, one_pass_system
-from .engines.segment import (STALL_WINDOW as _STALL_WINDOW, BlockFailure,
-                              Segment, exhausting, needed, stalled)
+from .engines.outcome import CONFIRM_BUDGET, CONFIRMED, run_segment
+from .engines.segment import Counter
 
 __all__ = ['simulate', 'event_times', 'check_param_keys', 'param_keys',
            'MAX_RESULT_BYTES', 'SimulationError',
            'SimulationResponse', 'ENGINES']
 
-#: The engines `simulate` knows.
-ENGINES = ('python', 'numba')
 
 class SimulationError(RuntimeError):
     """A simulation that diverged, failed or ran out of its budget.
@@ -282,210 +278,6 @@ def _apply_resets(t, x, entries, diagram, leaf_inputs, leaf_params):
     return x
 
 
-# -- the python engine ----------------------------------------------------------
-
-class _PythonEngine:
-    """Segments integrated by `control.input_output_response`."""
-
-    def __init__(self, sys, diagram, params, counter, method, ivp, fast,
-                 record_steps=False):
-        self.sys, self.counter = sys, counter
-        self.method, self.ivp = method, ivp
-        self.params = params
-        #: (t, x) at every accepted step, when recorded (see `steps`)
-        self.steps = [] if record_steps else None
-        one = None
-        if fast and isinstance(sys, control.InterconnectedSystem):
-            one = one_pass_system(sys, params, counter, diagram)
-        if one is None:
-            # python-control keeps the current params on the system and
-            # its blocks while it runs them: a private copy keeps threads
-            # that share `sys` apart
-            sys = copy.deepcopy(sys)
-            diagram = flatten(sys)
-            self.run_sys = _counted(sys, counter)
-            self.leaf_inputs = _stock_leaf_inputs(sys, diagram, params)
-            self.leaf_params = diagram.leaf_params(params)
-        else:
-            self.run_sys, self.leaf_inputs, self.leaf_params = one
-
-    def output(self, t, x):
-        """The system's outputs at (t, x)."""
-        return self.run_sys.output(t, x, [], self.params)
-
-    def step_outputs(self):
-        """(times, outputs by row) at the accepted steps recorded."""
-        steps = self.steps
-        times = np.array([t for t, _ in steps])
-        outputs = np.array([self.output(t, x) for t, x in steps]).reshape(
-            len(steps), self.sys.noutputs)
-        return times, outputs
-
-    def run(self, t0, t1, tout, x0, Y, X, state_bound, budget, horizon):
-        """Integrate from `t0` to `t1`, writing the outputs and states at
-        the times `tout` into the rows of `Y` and `X`; return a
-        `Segment`. `horizon` is the end of the whole run."""
-        fired = {}
-        counter = self.counter
-        pts = np.unique(np.concatenate(([t0], tout, [t1])))
-
-        def blowup(t, x):
-            value = state_bound - np.max(np.abs(x))
-            if value <= 0 and 'bound' not in fired:
-                fired.update(bound=t, bound_x=np.array(x))
-            return value
-        blowup.terminal = True
-
-        window = {'count': counter.count, 't': t0}
-        accepted = [t0]                 # the last accepted step's time
-        record = self.steps
-
-        def spent(t, x):
-            # the budget, and the pace of progress (see `stalled`). Once
-            # tripped at t_stop the value is t_stop - t, which the solver's
-            # event location finds at the step it was tripped on
-            accepted[0] = t
-            if record is not None and (not record or t > record[-1][0]):
-                record.append((t, np.array(x)))
-            if 'budget' in fired or 'stall' in fired:
-                return fired['t_stop'] - t
-            if counter.count > budget:
-                fired.update(budget=t, t_stop=t)
-                return 0.0
-            done = counter.count - window['count']
-            if done >= _STALL_WINDOW:
-                rate = (t - window['t']) / done     # time per evaluation
-                if stalled(rate, t, counter, horizon,
-                           budget - counter.count):
-                    fired.update(stall=(t, rate), t_stop=t)
-                    return 0.0
-                if exhausting(t, counter, horizon, budget):
-                    fired.update(budget=t, t_stop=t)
-                    return 0.0
-                window.update(count=counter.count, t=t)
-            return 1.0
-        spent.terminal = True
-
-        user = self.ivp.get('events')
-        user = [] if user is None else list(np.atleast_1d(user))
-        ivp = dict(self.ivp, events=user + [blowup, spent])
-        try:
-            response = control.input_output_response(
-                self.run_sys, pts, 0, x0, params=self.params,
-                solve_ivp_method=self.method, solve_ivp_kwargs=ivp,
-                ignore_errors=True)
-        except BudgetExceeded:
-            raise
-        except Exception as exc:
-            raise _block_failure(self, exc, t0, accepted[0], tout, x0, Y,
-                                 X) from exc
-        time = response.time
-        stop = None
-        for what in ('bound', 'budget', 'stall'):
-            if what in fired:
-                stop = (what, fired[what])
-                break
-        if stop is None and response.success and time.size \
-                and time[-1] < t1:
-            stop = ('event', float(time[-1]))
-        take = np.isin(time, tout)
-        k = int(take.sum())
-        Y[:k] = response.outputs[:, take].T
-        X[:k] = response.states[:, take].T
-        if time.size:
-            x_end, t_end = np.array(response.states[:, -1]), float(time[-1])
-        else:
-            x_end, t_end = np.array(x0, dtype=float), float(t0)
-        if 'bound' in fired:                # the state that passed it
-            x_end = fired['bound_x']
-        return Segment(k, x_end, t_end, bool(response.success),
-                       response.message, stop)
-
-
-def _block_failure(engine, exc, t0, t_ok, tout, x0, Y, X):
-    """A `BlockFailure` for `exc`, which the python `engine` met after
-    the last accepted step `t_ok`, with the rows up to `t_ok` recomputed.
-
-    solve_ivp keeps nothing of a run whose right-hand side raised, but
-    its steps up to `t_ok` do not depend on where the run would have
-    ended, so integrating again to `t_ok` gives those rows exactly.
-    """
-    counter = engine.counter
-    t_fail = counter.t if counter.t is not None else t_ok
-    block, where, cause = None, None, exc
-    if isinstance(exc, BlockFailure):       # one leaf's, rows unknown
-        block, where, cause = exc.block, exc.where, exc.cause
-    where = _user_frame(cause) or where
-    filled = 0
-    keep = tout[tout <= t_ok]
-    if t_ok > t0 and keep.size:
-        count, t_seen = counter.count, counter.t
-        pts = np.unique(np.concatenate(([t0], keep, [t_ok])))
-        ivp = {k: v for k, v in engine.ivp.items() if k != 'events'}
-        try:
-            again = control.input_output_response(
-                engine.run_sys, pts, 0, x0, params=engine.params,
-                solve_ivp_method=engine.method, solve_ivp_kwargs=ivp,
-                ignore_errors=True)
-        except Exception:                   # pragma: no cover - not pure
-            again = None
-        counter.rewind(count, t_seen)
-        if again is not None:
-            take = np.isin(again.time, keep)
-            filled = int(take.sum())
-            Y[:filled] = again.outputs[:, take].T
-            X[:filled] = again.states[:, take].T
-    return BlockFailure(cause, t_fail, filled, block, where)
-
-
-
-def _user_frame(exc):
-    """The innermost function of `exc`'s traceback outside this package,
-    numpy, scipy and python-control (a user's callable), or None."""
-    skip = tuple(os.path.dirname(m.__file__) for m in (np, scipy, control))
-    here = os.path.dirname(os.path.abspath(__file__))
-    name = None
-    tb = exc.__traceback__
-    while tb is not None:
-        path = os.path.abspath(tb.tb_frame.f_code.co_filename)
-        if not path.startswith(skip + (here,)):
-            name = tb.tb_frame.f_code.co_name
-        tb = tb.tb_next
-    return name
-
-
-def _counted(sys, counter):
-    """`sys` with its right-hand side counted (a new system, same names)."""
-    def updfcn(t, x, u, params):
-        counter.tick(t)
-        return sys.dynamics(t, x, u, params)
-
-    def outfcn(t, x, u, params):
-        return sys.output(t, x, u, params)
-
-    return control.NonlinearIOSystem(
-        updfcn, outfcn, inputs=0, outputs=list(sys.output_labels),
-        states=list(sys.state_labels), name=sys.name,
-        params=dict(sys.params))
-
-
-def _stock_leaf_inputs(sys, diagram, params):
-    """Leaf inputs by the stock loop: settle the outputs, then map them."""
-    def leaf_inputs(t, x):
-        x = np.asarray(x, dtype=float)
-        y = np.zeros(diagram.inputs.shape[1])
-        merged = diagram.leaf_params(params)
-        for _ in range(len(diagram.leaves) + 1):
-            u_all = diagram.inputs @ y
-            for k, leaf in enumerate(diagram.leaves):
-                y[diagram.outputs[k]] = leaf.output(
-                    t, x[diagram.states[k]], u_all[diagram.input_slices[k]],
-                    merged[k])
-        u_all = diagram.inputs @ y
-        return [u_all[s] for s in diagram.input_slices]
-    return leaf_inputs
-
-
 # -- simulate -------------------------------------------------------------------
 
 def simulate(sys, timepts, initial_state, *, params=None, engine='python',
@@ -565,6 +357,30 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
     SimulationError
         If the run diverges, fails or runs out of its budget.
     """
+    T, x0, params, extra, ivp = _arguments(
+        sys, timepts, initial_state, params, engine, breakpoints,
+        state_bound, max_evaluations, solve_ivp_method, solve_ivp_kwargs)
+    diagram, cuts, resets = _prepare(sys, params, T, extra)
+    # the budget is enforced by an event at the end of a step, which keeps
+    # what was computed; the counter's own limit is only a safety net
+    counter = Counter(limit=max_evaluations + 1000, progress=progress,
+                      t_start=float(T[0]))
+    run = _Run(sys, diagram, params, ivp, solve_ivp_method, counter, T,
+               (state_bound, max_evaluations, T[-1]))
+    runner = run.runner(engine, fast, record_steps)
+    rows, failure, messages = _run_segments(run, runner, engine, cuts,
+                                            resets, x0)
+    out = _assemble(run, runner, rows, failure, messages, record_steps)
+    if failure is not None and not ignore_errors:
+        raise SimulationError(failure[0], failure[1], out)
+    return out
+
+
+# -- the parts of simulate ------------------------------------------------------
+
+def _arguments(sys, timepts, initial_state, params, engine, breakpoints,
+               state_bound, max_evaluations, method, solve_ivp_kwargs):
+    """Every argument checked: (T, x0, params, breakpoints, ivp)."""
     _check_system(sys)
     _check_options(state_bound, max_evaluations, engine)
     T = _real_array("timepts", timepts)
@@ -594,60 +410,78 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
         raise TypeError(f"solve_ivp_kwargs must be a dict; got "
                         f"{solve_ivp_kwargs!r}")
     ivp = dict(solve_ivp_kwargs or {})
-    check_solver_options(ivp, solve_ivp_method, sys.nstates)
+    check_solver_options(ivp, method, sys.nstates)
+    return T, x0, params, extra, ivp
 
+
+def _prepare(sys, params, T, extra):
+    """The diagram, its blocks' parameters checked, and the events:
+    (diagram, breakpoints inside the run, resets by time)."""
     diagram = flatten(sys)              # a single block is one leaf
     merged = diagram.leaf_params(params)
     for leaf, p in zip(diagram.leaves, merged):
         if isinstance(leaf, Block):
             leaf.check_params(leaf.local_params(p))
     cuts, resets = _events(diagram, merged, T[0], T[-1], extra)
+    return diagram, cuts, resets
 
-    # the budget is enforced by an event at the end of a step, which keeps
-    # what was computed; the counter's own limit is only a safety net
-    counter = Counter(limit=max_evaluations + 1000, progress=progress,
-                      t_start=float(T[0]))
-    if engine == 'numba':
-        from .engines.numba import NumbaEngine
-        runner = NumbaEngine(sys, diagram, params, counter, ivp,
-                             method=solve_ivp_method,
-                             record_steps=record_steps)
-    else:
-        runner = _PythonEngine(sys, diagram, params, counter,
-                               solve_ivp_method, ivp, fast, record_steps)
 
-    # outputs and states by row (time), written in place by the engines;
-    # the response copies them once
-    Y = np.empty((T.size, sys.noutputs))
-    X = np.empty((T.size, sys.nstates))
+class _Run:
+    """What the parts of one run share: the system and its diagram, the
+    run's parameters and solver options, the counter, the output times,
+    the limits, and the rows of outputs Y and states X (by time),
+    written in place by the engines (the response copies them once)."""
+
+    def __init__(self, sys, diagram, params, ivp, method, counter, T,
+                 limits):
+        self.sys, self.diagram, self.params = sys, diagram, params
+        self.ivp, self.method, self.counter = ivp, method, counter
+        self.T, self.limits = T, limits
+        self.Y = np.empty((T.size, sys.noutputs))
+        self.X = np.empty((T.size, sys.nstates))
+
+    def runner(self, engine, fast=True, record_steps=False):
+        """A runner of `engine` for this run (`adsc_control.engines`)."""
+        return engine_runner(engine)(
+            self.sys, self.diagram, self.params, self.counter, self.ivp,
+            method=self.method, record_steps=record_steps, fast=fast)
+
+    def segment(self, runner, i0, i1, a, b, x, limits=None):
+        """One segment into rows i0..i1 (`outcome.run_segment`)."""
+        return run_segment(self.sys, runner, self.counter, self.T, i0, i1,
+                           a, b, x, self.Y, self.X, limits or self.limits)
+
+
+def _run_segments(run, runner, engine, cuts, resets, x):
+    """Integrate from breakpoint to breakpoint, applying the resets.
+
+    Returns (rows sound, None or (message, t, kind), the solver's
+    messages).
+    """
+    T, X, Y, counter = run.T, run.X, run.Y, run.counter
+    state_bound, max_evaluations, T_end = run.limits
     edges = [T[0], *cuts, T[-1]]
     rows, messages, failure = 0, [], None
-    x = x0
-    limits = (state_bound, max_evaluations, T[-1])
     for a, b in zip(edges[:-1], edges[1:]):
         last = b == T[-1]
         i0, i1 = np.searchsorted(T, [a, b], side='left')
         if last:
             i1 = T.size
-        x = _apply_resets(a, x, resets.get(a), diagram, runner.leaf_inputs,
-                          runner.leaf_params)
-        rows, failure, seg = _segment(sys, runner, counter, T, i0, i1, a, b,
-                                      x, Y, X, limits)
+        x = _apply_resets(a, x, resets.get(a), run.diagram,
+                          runner.leaf_inputs, runner.leaf_params)
+        rows, failure, seg = run.segment(runner, i0, i1, a, b, x)
         if failure is not None and engine == 'numba' \
-                and failure[2] in _CONFIRMED and rows > i0:
+                and failure[2] in CONFIRMED and rows > i0:
             # the same run on the python engine from the last sound row,
             # so that both engines name the same cause the same way
             # (a budget of its own: a python run that does not fail within
             # it says nothing, and numba's failure stands)
-            python = _PythonEngine(sys, diagram, params, counter,
-                                   solve_ivp_method, ivp, True)
             k = rows - 1
             spare = (state_bound, min(max_evaluations,
-                                      counter.count + _CONFIRM_BUDGET), T[-1])
-            rows_py, failure_py, _ = _segment(
-                sys, python, counter, T, k, i1, T[k], b, X[k].copy(), Y, X,
-                spare)
-            if failure_py is not None and failure_py[2] in _CONFIRMED \
+                                      counter.count + CONFIRM_BUDGET), T_end)
+            rows_py, failure_py, _ = run.segment(
+                run.runner('python'), k, i1, T[k], b, X[k].copy(), spare)
+            if failure_py is not None and failure_py[2] in CONFIRMED \
                     + ('block',):
                 rows, failure = rows_py, failure_py
         if seg is not None:
@@ -658,166 +492,24 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
         x = seg.x_end
         if last and b in resets:
             # a reset at the last time point: its sample shows the reset
-            x = _apply_resets(b, x, resets[b], diagram, runner.leaf_inputs,
-                              runner.leaf_params)
+            x = _apply_resets(b, x, resets[b], run.diagram,
+                              runner.leaf_inputs, runner.leaf_params)
             X[rows - 1] = x
             Y[rows - 1] = runner.output(b, x)
+    return rows, failure, messages
 
+
+def _assemble(run, runner, rows, failure, messages, record_steps):
+    """The response: the sound rows, the failure's message or the
+    solver's, the evaluations, and the accepted steps if recorded."""
+    sys, T = run.sys, run.T
     failure = failure[:2] if failure is not None else None
-    out = _response(sys, T[:rows], Y[:rows], X[:rows], failure, messages,
-                    params, counter.count,
-                    _steps(sys, runner, T[rows - 1] if rows else -math.inf)
-                    if record_steps else None)
-    del X, Y
-    if failure is not None and not ignore_errors:
-        raise SimulationError(failure[0], failure[1], out)
+    steps = (_steps(sys, runner, T[rows - 1] if rows else -math.inf)
+             if record_steps else None)
+    out = _response(sys, T[:rows], run.Y[:rows], run.X[:rows], failure,
+                    messages, run.params, run.counter.count, steps)
+    run.X = run.Y = None
     return out
-
-
-#: Failures that the python engine confirms for the numba engine:
-#: non-finite values (numba's NaN where Python raises, e.g. a domain
-#: error). A block's error is the numba engine's own, at its exact time.
-_CONFIRMED = ('diverged', 'nonfinite')
-#: Evaluations the python engine may spend confirming such a failure.
-_CONFIRM_BUDGET = 50_000
-
-
-def _segment(sys, runner, counter, T, i0, i1, a, b, x, Y, X, limits):
-    """Integrate one segment into rows i0..i1 of Y and X.
-
-    Returns (rows sound, None or (message, t, kind), `Segment` or None).
-    """
-    state_bound, budget, T_end = limits
-    try:
-        seg = runner.run(a, b, T[i0:i1], x, Y[i0:i1], X[i0:i1],
-                         state_bound, budget, T_end)
-    except BudgetExceeded as exc:
-        return i0, (_budget_message(sys, exc.t, T_end, budget, counter),
-                    exc.t, 'budget'), None
-    except BlockFailure as exc:             # a block's own error
-        good, failure = _check_rows(sys, T[i0:i0 + exc.filled],
-                                    Y[i0:i0 + exc.filled],
-                                    X[i0:i0 + exc.filled])
-        return i0 + good, failure or (_block_message(sys, exc), exc.t,
-                                      'block'), None
-    except Exception as exc:                # an engine that kept nothing
-        t = counter.t if counter.t is not None else a
-        return i0, (_block_message(sys, BlockFailure(exc, t, 0)), t,
-                    'block'), None
-    good, failure = _check(sys, T[i0:i0 + seg.filled],
-                           Y[i0:i0 + seg.filled], X[i0:i0 + seg.filled],
-                           seg, b, state_bound, budget, T_end, counter)
-    if failure is not None and failure[2] == 'diverged':
-        failure = (_name_nonfinite(sys, runner, failure, seg),) + failure[1:]
-    return i0 + good, failure, seg
-
-
-def _name_nonfinite(sys, runner, failure, seg):
-    """The failure's message, naming the first output of the loop that
-    is not finite at the failure's time (a reference that turned NaN)."""
-    message, t = failure[0], failure[1]
-    try:
-        y = np.asarray(runner.output(t, seg.x_end), dtype=float)
-    except Exception:                       # the failure says enough
-        return message
-    bad = ~np.isfinite(y)
-    if not bad.any():
-        return message
-    k = int(bad.argmax())
-    head, _, tail = message.partition(" s: ")
-    return (f"{head} s: output {sys.output_labels[k]} = {y[k]} at "
-            f"t = {t:.6g} s; {tail}")
-
-
-def _block_message(sys, exc):
-    cause = exc.cause
-    who = f"block '{exc.block}'" if exc.block else "a block"
-    where = f" in {exc.where}" if exc.where else ""
-    return (f"simulation of '{sys.name}' failed at t = {exc.t:.6g} s: "
-            f"{who} raised {type(cause).__name__}{where}: {cause}")
-
-
-def _budget_message(sys, t, T_end, budget, counter=None):
-    need = needed(t, counter, T_end) if counter is not None else None
-    hint = (f"; at its mean pace so far the whole run needs about "
-            f"{need:.3g}: pass max_evaluations={_round_up(need)} (or "
-            f"fewer output points or a shorter horizon), or look for a "
-            f"loop chattering at a tiny step" if need else
-            " (the loop is probably chattering at a tiny step)")
-    spent = counter is None or counter.count >= budget
-    verb = "needed" if spent else "would need"
-    after = "" if spent else f" (it stopped after {counter.count})"
-    return (f"simulation of '{sys.name}' stopped at t = {t:.6g} s of "
-            f"{T_end:g} s: it {verb} more than {budget} right-hand-side "
-            f"evaluations (max_evaluations){after}{hint}")
-
-
-def _round_up(n):
-    """`n` rounded up to two significant digits."""
-    scale = 10 ** max(int(math.floor(math.log10(n))) - 1, 0)
-    return int(math.ceil(n / scale) * scale)
-
-
-def _largest(sys, x):
-    x = np.asarray(x, dtype=float)
-    bad = ~np.isfinite(x)
-    k = int(bad.argmax()) if bad.any() else int(np.abs(x).argmax())
-    return sys.state_labels[k], x[k]
-
-
-def _check_rows(sys, times, Y, X):
-    """(rows that are finite, None or (message, t, kind))."""
-    for what, values, labels in (('state', X, sys.state_labels),
-                                 ('output', Y, sys.output_labels)):
-        bad = ~np.isfinite(values).all(axis=1)
-        if bad.any():
-            k = int(bad.argmax())
-            col = int((~np.isfinite(values[k])).argmax())
-            return k, (f"simulation of '{sys.name}' diverged at t = "
-                       f"{times[k]:.6g} s: {what} {labels[col]} = "
-                       f"{values[k, col]}", float(times[k]), 'nonfinite')
-    return len(times), None
-
-
-def _check(sys, times, Y, X, seg, t_end, bound, budget, T_end, counter):
-    """(rows that are sound, None or (message, t, kind)) for one
-    segment."""
-    name = sys.name
-    rows, failure = _check_rows(sys, times, Y, X)
-    if failure is not None:
-        return rows, failure
-    rows = len(times)
-    if seg.stop is not None:
-        what, when = seg.stop
-        if what == 'bound':
-            label, value = _largest(sys, seg.x_end)
-            return rows, (f"simulation of '{name}' diverged near t = "
-                          f"{when:.6g} s: |{label}| passed {bound:g}", when,
-                          'bound')
-        if what == 'budget':
-            return rows, (_budget_message(sys, when, T_end, budget,
-                                          counter), when, 'budget')
-        if what == 'stall':
-            t, rate = when
-            return rows, (
-                f"simulation of '{name}' stalled at t = {t:.6g} s of "
-                f"{T_end:g} s: the step size collapsed to about "
-                f"{6 * rate:.2g} s against "
-                f"{6 * counter.best_rate:.2g} s at its fastest so far "
-                f"(the last {_STALL_WINDOW} "
-                f"right-hand-side evaluations advanced t by "
-                f"{rate * _STALL_WINDOW:.3g} s), so finishing would need "
-                f"more than max_evaluations = {budget}; the loop is "
-                f"probably chattering", t, 'stall')
-        return rows, None                   # a user's terminal event
-    if not seg.success or seg.t_end < t_end:
-        t = float(counter.t) if counter.t is not None else seg.t_end
-        label, value = _largest(sys, seg.x_end) if seg.x_end.size \
-            else ('?', math.nan)
-        return rows, (f"simulation of '{name}' diverged near t = {t:.6g} s: "
-                      f"{seg.message}; largest state {label} = {value:.4g}",
-                      t, 'diverged')
-    return rows, None
 
 
 def _steps(sys, runner, t_last):

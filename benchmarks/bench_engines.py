@@ -1,20 +1,29 @@
-"""The compiled engine against its yardsticks, and its costs.
+"""The compiled engine against its yardsticks, and its costs (issue 19).
 
 Run: ``python benchmarks/bench_engines.py [--runs 15] [--quick]``. Prints,
-each with its target:
+each with the value measured, its target and the machine's load average
+(these are 2-core machines shared with others: a load above 2 makes
+every figure slower and noisier; quote the medians of interleaved runs):
 
-1. Case 1 (0..20 s, default tolerances), warm: ``simulate(...,
-   engine='numba')`` against the hand-fused numba floor
-   (`handfused_numba_case1.simulate`, target within 2x) and against
-   ``engine='python'`` (target at least 50x); medians of interleaved runs,
-   with the solver's own share (time inside `dopri5.integrate`);
+1. Case 1 (0..20 s, default tolerances, 2001 output times), warm:
+   ``simulate(..., engine='numba')`` against the hand-fused numba floor
+   (`handfused_numba_case1.simulate`, target <= 1.25x) and against
+   ``engine='python'`` (target at least 50x); medians of interleaved
+   runs, with the solver's own share (time inside `dopri5.integrate`);
+1b. one right-hand-side evaluation of the compiled diagram against the
+   hand-fused one, both called through a function pointer from a
+   compiled loop (target <= 1.2x);
+1c. the outputs: what evaluating the 24 outputs at the 2001 output
+   times costs, as a share of the warm run (target <= 10 %);
+1d. the fixed cost per call: a 6-point, 0.05 s run against the same run
+   of the hand-fused loop (target <= 0.3 ms more);
 2. the cold compile of the first call, in a fresh process with empty
-   caches (numba's and the engine's; target <= 20 s);
+   caches (numba's and the engine's; target <= 10 s);
 3. a fresh process with a warm disk cache, to the first result of
-   Case 1 (target <= 1 s after the imports; the imports are shown);
+   Case 1 (target <= 0.3 s after ``import adsc_control``);
 4. a new diagram made of known block kinds (Case 1 with another fault),
    in a fresh process whose kernels are cached but whose diagram is not
-   (target <= 5 s);
+   (target <= 2.5 s);
 5. a second call with other parameter values (target within 1.5x of a
    warm call with the same ones);
 6. the peak memory of a 500 s Case 1 run, above the import baseline, in
@@ -49,6 +58,18 @@ from adsc_control.engines import numba as engine  # noqa: E402
 
 def median_ms(times):
     return 1e3 * statistics.median(times)
+
+
+def load():
+    """The machine's load average over the last minute, as text."""
+    try:
+        return f"load {os.getloadavg()[0]:.2f}"
+    except OSError:                                 # pragma: no cover
+        return "load unknown"
+
+
+def verdict(value, target):
+    return "met" if value <= target else "NOT met"
 
 
 class SolverClock:
@@ -121,9 +142,90 @@ def warm_case1(runs, quick):
     speedup = statistics.median(walls['python']) / statistics.median(
         walls['numba'])
     print(f"   numba / hand-fused: {ratio:.2f}x end to end, {inner:.2f}x in "
-          f"the solver (target <= 2)")
+          f"the solver (target <= 1.25: {verdict(ratio, 1.25)}; {load()})")
     print(f"   python / numba: {speedup:.0f}x (target >= 50)")
-    return case, T
+    return case, T, statistics.median(walls['numba'])
+
+
+# -- 1b-1d. one evaluation, the outputs, the fixed cost -------------------------
+
+def _driver():
+    """A compiled loop calling f(t, x, p, dx) on each row of X through a
+    function pointer, as the solver calls the right-hand side."""
+    from numba import njit, types
+    fn_type = types.FunctionType(dopri5.RHS_SIG)
+
+    @njit(types.float64(fn_type, types.float64[::1], types.float64[:, ::1],
+                        types.float64[::1], types.float64[::1]))
+    def drive(fn, t, X, p, dx):
+        s = 0.0
+        for k in range(X.shape[0]):
+            fn(t[k], X[k], p, dx)
+            s += dx[0]
+        return s
+    return drive
+
+
+def per_evaluation(case, runs):
+    eng = engine.NumbaEngine(case.closed_loop, None, None, None, {})
+    rng = np.random.default_rng(0)
+    X = case.initial_state + rng.normal(
+        scale=0.3, size=(4000, case.closed_loop.nstates))
+    t = np.linspace(0.0, 20.0, X.shape[0])
+    dx = np.empty(X.shape[1])
+    drive = _driver()
+    pairs = ((hand.rhs, hand.P), (eng.program.rhs, eng.p))
+    for fn, p in pairs:
+        drive(fn, t, X, p, dx)
+    times = {0: [], 1: []}
+    for _ in range(3 * runs):
+        for k, (fn, p) in enumerate(pairs):
+            start = time.perf_counter()
+            drive(fn, t, X, p, dx)
+            times[k].append((time.perf_counter() - start) / X.shape[0])
+    fused, ours = (statistics.median(times[k]) for k in (0, 1))
+    ratio = ours / fused
+    print(f"1b. one right-hand-side evaluation: {ours * 1e6:.3f} us against "
+          f"{fused * 1e6:.3f} us hand-fused: {ratio:.2f}x (target <= 1.2: "
+          f"{verdict(ratio, 1.2)}; {load()})")
+
+
+def outputs_share(case, T, warm, runs):
+    resp = ac.simulate(case.closed_loop, T, case.initial_state,
+                       engine='numba')
+    eng = engine.NumbaEngine(case.closed_loop, None, None, None, {})
+    X = np.ascontiguousarray(resp.states.T)
+    y = np.empty(case.closed_loop.noutputs)
+    drive = _driver()
+    drive(eng.program.out, T, X, eng.p, y)
+    times = []
+    for _ in range(3 * runs):
+        start = time.perf_counter()
+        drive(eng.program.out, T, X, eng.p, y)
+        times.append(time.perf_counter() - start)
+    cost = statistics.median(times)
+    share = cost / warm
+    print(f"1c. the {y.size} outputs at the {T.size} output times: "
+          f"{cost * 1e3:.2f} ms, {100 * share:.1f} % of the warm run "
+          f"(target <= 10 %: {verdict(share, 0.10)}; {load()})")
+
+
+def fixed_cost(case, runs):
+    T = np.linspace(0.0, 0.05, 6)
+    loop, x0 = case.closed_loop, case.initial_state
+    ac.simulate(loop, T, x0, engine='numba'), hand.simulate(T)
+    ours, fused = [], []
+    for _ in range(10 * runs):
+        start = time.perf_counter()
+        hand.simulate(T)
+        fused.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        ac.simulate(loop, T, x0, engine='numba')
+        ours.append(time.perf_counter() - start)
+    extra = statistics.median(ours) - statistics.median(fused)
+    print(f"1d. a 6-point, 0.05 s run: {median_ms(ours):.3f} ms against "
+          f"{median_ms(fused):.3f} ms hand-fused: {extra * 1e3:+.3f} ms "
+          f"(target <= +0.3 ms: {verdict(extra, 3e-4)}; {load()})")
 
 
 # -- 2-4. compile and load times, in fresh processes -------------------------
@@ -145,7 +247,7 @@ if {new_fault!r}:
 t2 = time.perf_counter()
 r = ac.simulate(loop, case.timepts(), x0, engine='numba')
 t3 = time.perf_counter()
-print(t1 - t0, t3 - t2, r.success)
+print(t1 - t0, t3 - t1, r.success)
 """
 
 
@@ -159,16 +261,18 @@ def fresh_processes():
         imports, cold, ok = subprocess_run(
             FIRST_CALL.format(new_fault=''), env)
         print(f"2. cold first call (empty caches), Case 1 0..20 s: "
-              f"{float(cold):.2f} s (target <= 20 s; solver, kernels, "
-              f"diagram compiled; imports {float(imports):.2f} s)")
+              f"{float(cold):.2f} s (target <= 10 s: "
+              f"{verdict(float(cold), 10)}; solver, kernels, diagram "
+              f"compiled; imports {float(imports):.2f} s; {load()})")
         start = time.perf_counter()
         imports, warm, ok = subprocess_run(
             FIRST_CALL.format(new_fault=''), env)
         whole = time.perf_counter() - start
         print(f"3. fresh process, warm disk cache, to the first result of "
-              f"Case 1: {float(warm):.3f} s after the imports (target <= 1 "
-              f"s); imports {float(imports):.2f} s, the whole process "
-              f"{whole:.2f} s (a bare interpreter {interpreter:.2f} s)")
+              f"Case 1: {float(warm):.3f} s after the imports (target <= "
+              f"0.3 s: {verdict(float(warm), 0.3)}); imports "
+              f"{float(imports):.2f} s, the whole process {whole:.2f} s (a "
+              f"bare interpreter {interpreter:.2f} s; {load()})")
     # the kernels are cached by numba (compiled here, if they were not);
     # in the fresh process the diagram's own code is new
     case = ac.paper_case(1)
@@ -180,7 +284,8 @@ def fresh_processes():
                                     dict(ADSC_CONTROL_CACHE=own_cache))
     print(f"4. a new diagram of known kinds (Case 1 with a dead_zone "
           f"fault), fresh process, its code never compiled: to the first "
-          f"result {float(new):.2f} s (target <= 5 s)")
+          f"result {float(new):.2f} s (target <= 2.5 s: "
+          f"{verdict(float(new), 2.5)}; {load()})")
 
 
 # -- 5. other parameters ------------------------------------------------------
@@ -275,7 +380,10 @@ def main(argv=None):
     parser.add_argument('--runs', type=int, default=15)
     parser.add_argument('--quick', action='store_true')
     args = parser.parse_args(argv)
-    case, T = warm_case1(args.runs, args.quick)
+    case, T, warm = warm_case1(args.runs, args.quick)
+    per_evaluation(case, args.runs)
+    outputs_share(case, T, warm, args.runs)
+    fixed_cost(case, args.runs)
     fresh_processes()
     other_parameters(case, T, args.runs)
     memory()

@@ -39,7 +39,7 @@ __all__ = ['LeafSpec', 'Layout', 'Link', 'NumbaCompileError', 'generate',
            'argument_kinds', 'VERSION', 'STATUS']
 
 #: Bumped when the generated code changes shape: old files are not reused.
-VERSION = '5'
+VERSION = '8'
 
 
 class NumbaCompileError(TypeError):
@@ -74,9 +74,11 @@ class Layout:
     ``p[int(p[r]):int(p[r + 1])]`` is region r: regions 0..L-1 hold each
     block's packed parameters (`Kernel.pack`), L..2L-1 each block's
     scratch w, 2L the block outputs Y, 2L+1 the gathered inputs U,
-    2L+2 the values C of the kernels' calls and 2L+3 the status S
+    2L+2 the values C of the kernels' calls, 2L+3 the status S
     (``STATUS`` entries: the number, counted from 1, of the user's
-    function being evaluated, and the time of the evaluation).
+    function being evaluated, and the time of the evaluation) and
+    2L+4+g the region Z_g shared by the kernels of group g
+    (`Kernel.shared`).
 
     Attributes
     ----------
@@ -92,6 +94,9 @@ class Layout:
         The user's functions in the order of their numbers in S: (the
         block's name, the function's name, or ``'updfcn'``/``'outfcn'``
         for a plain block's lambda).
+    shared : list of list of int
+        Per region Z_g after S (``region('shared', g)``), the leaves
+        whose kernels share it (`Kernel.shared`).
     """
 
     nleaves: int
@@ -101,13 +106,15 @@ class Layout:
     constants: list
     links: dict
     callables: list = dataclasses.field(default_factory=list)
+    shared: list = dataclasses.field(default_factory=list)
 
     def region(self, kind, k=0):
-        """Index of a region: ('params'|'scratch', k), 'Y', 'U', 'C' or
-        'S'."""
+        """Index of a region: ('params'|'scratch'|'shared', k), 'Y', 'U',
+        'C' or 'S'."""
         L = self.nleaves
         return {'params': k, 'scratch': L + k, 'Y': 2 * L, 'U': 2 * L + 1,
-                'C': 2 * L + 2, 'S': 2 * L + 3}[kind]
+                'C': 2 * L + 2, 'S': 2 * L + 3,
+                'shared': 2 * L + 4 + k}[kind]
 
 
 # -- the generator ------------------------------------------------------------
@@ -301,7 +308,9 @@ def _regions(L):
             (f'region {2 * L + 2}', "C, the values of the kernels' calls "
              "and other data"),
             (f'region {2 * L + 3}', "S, the user's function under way and "
-             "the time")]
+             "the time"),
+            (f'regions {2 * L + 4}..', "Z, shared by the kernels of a group "
+             "(if any)")]
     return '\n'.join(f'    {a:16s}{b}' for a, b in rows)
 
 
@@ -340,6 +349,7 @@ def generate(diagram, specs, title=''):
     nu = nc = 0
     constants = []
     callables = []              # the user's functions, numbered from 1
+    groups = {}                 # Kernel.shared key -> (g, [leaves])
 
     def traced(block, what):
         """The store that marks a user's function as under way."""
@@ -422,8 +432,13 @@ def generate(diagram, specs, title=''):
             sig.append(f'    {b}c[{j}] = {call}({args})')
         out = names.bind(kern.output, kern.output.__name__.lstrip('_'),
                          'kernel', f"the output kernel of '{spec.name}'")
+        memo = ''
+        if kern.shared is not None:
+            g, members = groups.setdefault(kern.shared[0], (len(groups), []))
+            members.append(k)
+            memo = f', Z{g}'
         sig.append(f'    {out}(t, {b}x, {b}u, {b}p, {b}c, {b}w, '
-                   f'Y[{ys.start}:{ys.stop}])')
+                   f'Y[{ys.start}:{ys.stop}]{memo})')
         if leaf.nstates:
             fn = names.bind(kern.update, kern.update.__name__.lstrip('_'),
                             'kernel', f"the update kernel of '{spec.name}'")
@@ -433,6 +448,8 @@ def generate(diagram, specs, title=''):
             for i, row in enumerate(diagram.output_map)]
     status = (f'    S = {_region(2 * L + 3)}\n    S[1] = t   # for the '
               f'errors of the user\'s functions\n' if callables else '')
+    status += ''.join(f'    Z{g} = {_region(2 * L + 4 + g)}\n'
+                      for g, _ in groups.values())
     source = _TEMPLATE.format(
         title=_comment(title), L=L, nx=diagram.system.nstates,
         version=VERSION, regions=_regions(L),
@@ -443,7 +460,8 @@ def generate(diagram, specs, title=''):
         map='\n'.join(outs) or '        pass')
     return source, Layout(nleaves=L, ny=ny, nu=nu, nc=nc,
                           constants=constants, links=names.links,
-                          callables=callables)
+                          callables=callables,
+                          shared=[members for _, members in groups.values()])
 
 
 _TEMPLATE = '''\

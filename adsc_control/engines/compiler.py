@@ -260,11 +260,11 @@ def program(sys_, diagram=None):
         leaves' `LeafSpec` (whose kernels pack this diagram's data); and
         this diagram's `codegen.Layout`.
     """
+    d = flatten(sys_) if diagram is None else diagram
     with _LOCK:
         known = _BY_SYSTEM.get(sys_)
-        if known is not None:
-            return known
-        d = flatten(sys_) if diagram is None else diagram
+        if known is not None and known[0] is d:
+            return known[1]
         if d.order is None:
             raise ValueError(
                 f"engine='numba' evaluates the blocks of '{sys_.name}' in "
@@ -284,7 +284,9 @@ def program(sys_, diagram=None):
         if prog is None:
             prog = _PROGRAMS[digest] = _load(source, layout, digest)
         result = (prog, specs, layout)
-        _BY_SYSTEM[sys_] = result
+        # kept while `flatten` gives the same diagram (the system did not
+        # change)
+        _BY_SYSTEM[sys_] = (d, result)
         return result
 
 
@@ -302,8 +304,18 @@ def pack(layout, specs, leaves, leaf_params):
                          .reshape(-1))
         size = 0 if kern is None else kern.scratch
         scratch.append(int(size(local) if callable(size) else size))
+    shared = []
+    for members in layout.shared:           # a shared region: the sum
+        total = 0
+        for k in members:
+            size = specs[k].kernel.shared[1]
+            leaf, merged = leaves[k], leaf_params[k]
+            local = leaf.local_params(merged) if isinstance(leaf, Block) \
+                else merged
+            total += int(size(local) if callable(size) else size)
+        shared.append(total)
     sizes = [a.size for a in parts] + scratch + [layout.ny, layout.nu,
-                                                 layout.nc, STATUS]
+                                                 layout.nc, STATUS] + shared
     head = len(sizes) + 1
     offsets = head + np.concatenate(([0], np.cumsum(sizes)))
     p = np.zeros(int(offsets[-1]))

@@ -7,9 +7,18 @@ function of all leaf outputs, and the top-level outputs likewise. That
 is computed here once, from the interconnections' public description
 (`syslist`, `connect_map`, `input_map`, `output_map`, `state_offset`), with
 the direct-feedthrough graph and a topological order of the leaves.
+
+`flatten` keeps its result per system (weakly: it goes with the
+system), with a token of everything the result depends on (the
+interconnections' maps and offsets, their subsystems, each leaf's sizes
+and declared feedthrough): a system changed since (``set_connect_map``,
+say) is flattened again. The parameters are not part of it: a
+`Diagram` reads them when asked (`Diagram.leaf_params`).
 """
 
 import dataclasses
+import threading
+import weakref
 
 import numpy as np
 
@@ -95,8 +104,39 @@ def leaves(sys, params=None):
     yield from walk(sys, top)
 
 
+_CACHE = weakref.WeakKeyDictionary()        # system -> (token, Diagram)
+_LOCK = threading.Lock()
+
+
+def _token(sys):
+    """What the flattening of `sys` depends on (None: not to be kept)."""
+    if isinstance(sys, control.InterconnectedSystem):
+        parts = [id(sys), sys.ninputs, tuple(sys.state_offset),
+                 tuple(sys.input_offset)]
+        for M in (sys.connect_map, sys.input_map, sys.output_map):
+            M = np.asarray(M)
+            parts += [M.shape, M.tobytes()]
+        for sub in sys.syslist:
+            sub_token = _token(sub)
+            if sub_token is None:
+                return None
+            parts.append(sub_token)
+        return tuple(parts)
+    sizes = (id(sys), type(sys), sys.nstates, sys.ninputs, sys.noutputs)
+    if isinstance(sys, control.TransferFunction):   # its realization's D
+        return sizes + tuple(np.asarray(c, dtype=float).tobytes()
+                             for c in sys.num_array.flat) + tuple(
+            np.asarray(c, dtype=float).tobytes() for c in sys.den_array.flat)
+    if isinstance(sys, control.StateSpace):
+        return sizes + (np.asarray(sys.D).tobytes(),)
+    return sizes + (getattr(sys, '_feedthrough', None),)
+
+
 def flatten(sys):
     """Flatten `sys` (a leaf block or an interconnection) to a `Diagram`.
+
+    The result is kept for the system while it does not change (see the
+    module's notes) and shared: treat it as read-only.
 
     Raises
     ------
@@ -104,6 +144,25 @@ def flatten(sys):
         If an interconnection's outputs read the inputs of a nested
         interconnection (not supported), or its feedthrough is implicit.
     """
+    token = _token(sys)
+    if token is None:
+        return _flatten(sys)
+    try:
+        known = _CACHE.get(sys)
+    except TypeError:                   # not weakly referable
+        return _flatten(sys)
+    if known is not None and known[0] == token:
+        return known[1]
+    diagram = _flatten(sys)
+    diagram.inputs.setflags(write=False)
+    diagram.output_map.setflags(write=False)
+    with _LOCK:
+        _CACHE[sys] = (token, diagram)
+    return diagram
+
+
+def _flatten(sys):
+    """`flatten`, computed."""
     leaves, parents, states, outs, ins = [], [], [], [], []
     counts = dict(y=0, u=0)
 

@@ -134,10 +134,14 @@ class NumbaEngine:
         ``first_step``; anything else is refused.
     method : str, optional
         Must be ``'RK45'``.
+    record_steps : bool, optional
+        Keep the outputs at every accepted step (see `step_outputs`).
+    fast : bool, optional
+        Ignored (the compiled diagram is always evaluated in one pass).
     """
 
     def __init__(self, sys, diagram, params, counter, ivp, method='RK45',
-                 record_steps=False):
+                 record_steps=False, fast=True):
         self.sys, self.counter = sys, counter
         #: (times, outputs) of the accepted steps, chunk by chunk, when
         #: recorded (see `step_outputs`)

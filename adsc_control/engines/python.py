@@ -1,206 +1,256 @@
-"""The python engine: a diagram's blocks evaluated once each per call.
+"""The python engine: segments integrated by `control.input_output_response`.
 
-`control.InterconnectedSystem` settles its static I/O with a fixed-point
-loop: on every right-hand-side call it evaluates all blocks once per pass,
-for (longest feedthrough chain + 2) passes. When the blocks declare their
-direct feedthrough (`adsc_control.Block`), one pass in topological order
-gives the same values. `one_pass_system` builds such an evaluator from a
-flattened `Diagram` and wraps it in a plain `control.NonlinearIOSystem`
-with the same states and outputs, so that `control.input_output_response`
-simulates it exactly as it would the original, with fewer calls.
-
-The evaluator is built for one run: the parameters are merged once, as
-python-control merges them, when it is built, and nothing of it is shared
-with another run or thread.
+`PythonEngine` is the reference runner (see `adsc_control.engines` for
+the interface): each segment is one call of
+`control.input_output_response` on the diagram evaluated in one pass per
+call where the blocks declare their feedthrough (`one_pass_system`, in
+`adsc_control.engines.onepass`), else on a private copy of the system
+with python-control's own fixed-point loop. The state bound, the budget
+and the stall rule are terminal events of `solve_ivp`, so that what was
+computed up to them is kept; a block that raises is reported with the
+rows up to the last accepted step (`BlockFailure`).
 """
 
-from typing import NamedTuple
+import copy
+import os
 
 import numpy as np
+import scipy
 
 import control
 
 from .diagram import flatten
-from .segment import BlockFailure
+from .onepass import OnePass, one_pass_system
+from .segment import (STALL_WINDOW as _STALL_WINDOW, BlockFailure,
+                      BudgetExceeded, Counter, Segment, exhausting, stalled)
 
-__all__ = ['one_pass_system', 'OnePass', 'BudgetExceeded', 'Counter']
-
-
-class BudgetExceeded(Exception):
-    """The right-hand side was called more often than allowed."""
-
-    def __init__(self, t):
-        super().__init__(t)
-        self.t = t
+__all__ = ['PythonEngine', 'one_pass_system', 'OnePass', 'BudgetExceeded',
+           'Counter']
 
 
-class OnePass(NamedTuple):
-    """A diagram evaluated in one pass: see `one_pass_system`."""
+class PythonEngine:
+    """Segments integrated by `control.input_output_response`.
 
-    system: object          #: the NonlinearIOSystem to integrate
-    leaf_inputs: object     #: leaf_inputs(t, x): each leaf's input vector
-    leaf_params: list       #: each leaf's merged parameters
-
-
-class Counter:
-    """Right-hand-side evaluations of one run, and the latest time."""
-
-    def __init__(self, limit=None, progress=None, t_start=0.0):
-        self.count, self.t, self.limit = 0, None, limit
-        self.progress = progress
-        self.t_start = t_start          #: when the run started
-        self.best_rate = 0.0            #: fastest pace of a stall window
-
-    def tick(self, t):
-        """One evaluation at time t: count it, enforce the limit, and now
-        and then report the time to `progress`."""
-        self.count += 1
-        self.t = t
-        if self.limit is not None and self.count > self.limit:
-            raise BudgetExceeded(t)
-        if self.progress is not None and not self.count & 255:
-            self.progress(t)
-
-    def pace(self, rate):
-        """The fastest pace (time per evaluation) of a stall window so
-        far, before this one's `rate`; then note `rate`."""
-        best, self.best_rate = self.best_rate, max(self.best_rate, rate)
-        return best
-
-    def rewind(self, count, t):
-        """Forget evaluations made since the count was `count` at `t`."""
-        self.count, self.t = count, t
-
-    def add(self, evaluations, t):
-        """`evaluations` made by a compiled solver, up to time t."""
-        self.count += evaluations
-        self.t = t
-        if self.progress is not None:
-            self.progress(t)
-
-
-def _gather(matrix):
-    """A fast way to compute ``matrix @ y``: a slice, indices or the matrix.
-
-    Returns a callable of y. Rows that each pick one entry with gain 1
-    become an index (a slice where the indices run consecutively); any
-    other map stays a product, exactly as the stock loop computes it.
-    """
-    nz = matrix != 0
-    if not matrix.shape[0]:
-        return lambda y: y[:0]
-    if np.all(nz.sum(axis=1) == 1) and np.all(matrix[nz] == 1):
-        idx = nz.argmax(axis=1)
-        if np.all(np.diff(idx) == 1):
-            window = slice(int(idx[0]), int(idx[-1]) + 1)
-            return lambda y: y[window]
-        return lambda y: y[idx]
-    return lambda y: matrix @ y
-
-
-def _callbacks(block):
-    """The block's update and output callables of (t, x, u, params)."""
-    upd = getattr(block, 'updfcn', None)
-    out = getattr(block, 'outfcn', None)
-    if upd is None or out is None:      # a linear system: public methods
-        upd = (lambda t, x, u, params, b=block: b.dynamics(t, x, u, params))
-        out = (lambda t, x, u, params, b=block: b.output(t, x, u, params))
-    return upd, out
-
-
-def one_pass_system(sys, params=None, counter=None, diagram=None):
-    """Evaluate a diagram's static I/O in one pass, for one run.
+    The runner interface of `adsc_control.engines` (see there).
 
     Parameters
     ----------
-    sys : control.InterconnectedSystem
-        The diagram, as built by `control.interconnect` (nested
-        interconnections are flattened). It must have no external inputs.
-    params : dict, optional
-        The run's parameters, merged over the blocks' and the
-        interconnections' own as python-control does.
-    counter : Counter, optional
-        Counts the right-hand-side evaluations and enforces its limit.
-    diagram : Diagram, optional
-        `flatten(sys)`, if already at hand.
-
-    Returns
-    -------
-    OnePass or None
-        ``system``: a `control.NonlinearIOSystem` with the same states and
-        outputs (and no inputs) whose update and output functions evaluate
-        each leaf block once per call; ``leaf_inputs(t, x)``; and the
-        merged ``leaf_params``. None when the blocks' feedthrough forms a
-        loop, in which case the stock fixed-point loop is the right tool.
+    sys : control.NonlinearIOSystem
+        The closed loop.
+    diagram : Diagram or None
+        ``flatten(sys)`` (None: flattened here).
+    params : dict or None
+        The run's parameters.
+    counter : Counter
+        Counts the evaluations and enforces their limit.
+    ivp : dict
+        Options for `scipy.integrate.solve_ivp` (``events`` included).
+    method : str or OdeSolver, optional
+        The `solve_ivp` method.
+    record_steps : bool, optional
+        Keep the state at every accepted step (see `step_outputs`).
+    fast : bool, optional
+        Evaluate the diagram in one pass where the blocks allow it
+        (`one_pass_system`); False: python-control's own loop.
     """
-    if not isinstance(sys, control.InterconnectedSystem):
-        raise TypeError(f"sys must be a control.InterconnectedSystem; "
-                        f"got {sys!r}")
-    d = flatten(sys) if diagram is None else diagram
-    if d.order is None:
-        return None
-    blocks = d.leaves
-    nb = len(blocks)
-    p = d.leaf_params(params)
-    feeds = [_gather(d.inputs[d.input_slices[k]]) for k in range(nb)]
-    out_feed = _gather(d.output_map)
-    calls = [_callbacks(b) for b in blocks]
-    outs, sts = d.outputs, d.states
-    n_y = d.inputs.shape[1]
-    dynamic = [k for k in range(nb) if blocks[k].nstates]
-    # blocks with an input that is not fed through are evaluated before
-    # that input's source: their inputs are read again once all is known
-    reread = [k for k, b in enumerate(blocks)
-              if len(d.feedthrough[k]) < b.ninputs]
-    order = d.order
 
-    # one tuple per block, in evaluation order: no indexing in the loop
-    plan = [(k, feeds[k], outs[k], calls[k][1], sts[k], p[k])
-            for k in order]
-    late = [(k, feeds[k]) for k in reread]
+    def __init__(self, sys, diagram, params, counter, ivp, method='RK45',
+                 record_steps=False, fast=True):
+        if diagram is None:
+            diagram = flatten(sys)
+        self.sys, self.counter = sys, counter
+        self.method, self.ivp = method, ivp
+        self.params = params
+        #: (t, x) at every accepted step, when recorded (see `steps`)
+        self.steps = [] if record_steps else None
+        one = None
+        if fast and isinstance(sys, control.InterconnectedSystem):
+            one = one_pass_system(sys, params, counter, diagram)
+        if one is None:
+            # python-control keeps the current params on the system and
+            # its blocks while it runs them: a private copy keeps threads
+            # that share `sys` apart
+            sys = copy.deepcopy(sys)
+            diagram = flatten(sys)
+            self.run_sys = _counted(sys, counter)
+            self.leaf_inputs = _stock_leaf_inputs(sys, diagram, params)
+            self.leaf_params = diagram.leaf_params(params)
+        else:
+            self.run_sys, self.leaf_inputs, self.leaf_params = one
 
-    def static_io(t, x):
-        """All leaf outputs, and every leaf's settled inputs."""
-        y = np.zeros(n_y)
-        us = [None] * nb
-        for k, feed, out, fn, st, pk in plan:
-            u = feed(y)         # final in every fed-through entry
-            us[k] = u
-            try:
-                y[out] = fn(t, x[st], u, pk)
-            except Exception as exc:
-                raise BlockFailure(exc, t, 0, blocks[k].name,
-                                   'outfcn') from exc
-        for k, feed in late:
-            us[k] = feed(y)
-        return y, us
+    def output(self, t, x):
+        """The system's outputs at (t, x)."""
+        return self.run_sys.output(t, x, [], self.params)
 
-    nx = sys.nstates
-    states_plan = [(k, calls[k][0], sts[k], p[k]) for k in dynamic]
+    def step_outputs(self):
+        """(times, outputs by row) at the accepted steps recorded."""
+        steps = self.steps
+        times = np.array([t for t, _ in steps])
+        outputs = np.array([self.output(t, x) for t, x in steps]).reshape(
+            len(steps), self.sys.noutputs)
+        return times, outputs
 
-    def updfcn(t, x, u, _):
-        if counter is not None:
-            counter.tick(t)
-        x = np.ascontiguousarray(x)
-        y, us = static_io(t, x)
-        dx = np.empty(nx)
-        for k, fn, st, pk in states_plan:
-            try:
-                dx[st] = fn(t, x[st], us[k], pk)
-            except Exception as exc:
-                raise BlockFailure(exc, t, 0, blocks[k].name,
-                                   'updfcn') from exc
-        return dx
+    def run(self, t0, t1, tout, x0, Y, X, state_bound, budget, horizon):
+        """Integrate from `t0` to `t1`, writing the outputs and states at
+        the times `tout` into the rows of `Y` and `X`; return a
+        `Segment`. `horizon` is the end of the whole run."""
+        fired = {}
+        counter = self.counter
+        pts = np.unique(np.concatenate(([t0], tout, [t1])))
 
-    def outfcn(t, x, u, _):
-        # input_output_response passes a strided column of the solution
-        return out_feed(static_io(t, np.array(x, dtype=float))[0])
+        def blowup(t, x):
+            value = state_bound - np.max(np.abs(x))
+            if value <= 0 and 'bound' not in fired:
+                fired.update(bound=t, bound_x=np.array(x))
+            return value
+        blowup.terminal = True
 
-    def leaf_inputs(t, x):
-        """Each leaf's input vector at (t, x), in `diagram.leaves` order."""
-        return static_io(t, np.array(x, dtype=float))[1]
+        window = {'count': counter.count, 't': t0}
+        accepted = [t0]                 # the last accepted step's time
+        record = self.steps
 
-    fused = control.NonlinearIOSystem(
+        def spent(t, x):
+            # the budget, and the pace of progress (see `stalled`). Once
+            # tripped at t_stop the value is t_stop - t, which the solver's
+            # event location finds at the step it was tripped on
+            accepted[0] = t
+            if record is not None and (not record or t > record[-1][0]):
+                record.append((t, np.array(x)))
+            if 'budget' in fired or 'stall' in fired:
+                return fired['t_stop'] - t
+            if counter.count > budget:
+                fired.update(budget=t, t_stop=t)
+                return 0.0
+            done = counter.count - window['count']
+            if done >= _STALL_WINDOW:
+                rate = (t - window['t']) / done     # time per evaluation
+                if stalled(rate, t, counter, horizon,
+                           budget - counter.count):
+                    fired.update(stall=(t, rate), t_stop=t)
+                    return 0.0
+                if exhausting(t, counter, horizon, budget):
+                    fired.update(budget=t, t_stop=t)
+                    return 0.0
+                window.update(count=counter.count, t=t)
+            return 1.0
+        spent.terminal = True
+
+        user = self.ivp.get('events')
+        user = [] if user is None else list(np.atleast_1d(user))
+        ivp = dict(self.ivp, events=user + [blowup, spent])
+        try:
+            response = control.input_output_response(
+                self.run_sys, pts, 0, x0, params=self.params,
+                solve_ivp_method=self.method, solve_ivp_kwargs=ivp,
+                ignore_errors=True)
+        except BudgetExceeded:
+            raise
+        except Exception as exc:
+            raise _block_failure(self, exc, t0, accepted[0], tout, x0, Y,
+                                 X) from exc
+        time = response.time
+        stop = None
+        for what in ('bound', 'budget', 'stall'):
+            if what in fired:
+                stop = (what, fired[what])
+                break
+        if stop is None and response.success and time.size \
+                and time[-1] < t1:
+            stop = ('event', float(time[-1]))
+        take = np.isin(time, tout)
+        k = int(take.sum())
+        Y[:k] = response.outputs[:, take].T
+        X[:k] = response.states[:, take].T
+        if time.size:
+            x_end, t_end = np.array(response.states[:, -1]), float(time[-1])
+        else:
+            x_end, t_end = np.array(x0, dtype=float), float(t0)
+        if 'bound' in fired:                # the state that passed it
+            x_end = fired['bound_x']
+        return Segment(k, x_end, t_end, bool(response.success),
+                       response.message, stop)
+
+
+def _block_failure(engine, exc, t0, t_ok, tout, x0, Y, X):
+    """A `BlockFailure` for `exc`, which the python `engine` met after
+    the last accepted step `t_ok`, with the rows up to `t_ok` recomputed.
+
+    solve_ivp keeps nothing of a run whose right-hand side raised, but
+    its steps up to `t_ok` do not depend on where the run would have
+    ended, so integrating again to `t_ok` gives those rows exactly.
+    """
+    counter = engine.counter
+    t_fail = counter.t if counter.t is not None else t_ok
+    block, where, cause = None, None, exc
+    if isinstance(exc, BlockFailure):       # one leaf's, rows unknown
+        block, where, cause = exc.block, exc.where, exc.cause
+    where = _user_frame(cause) or where
+    filled = 0
+    keep = tout[tout <= t_ok]
+    if t_ok > t0 and keep.size:
+        count, t_seen = counter.count, counter.t
+        pts = np.unique(np.concatenate(([t0], keep, [t_ok])))
+        ivp = {k: v for k, v in engine.ivp.items() if k != 'events'}
+        try:
+            again = control.input_output_response(
+                engine.run_sys, pts, 0, x0, params=engine.params,
+                solve_ivp_method=engine.method, solve_ivp_kwargs=ivp,
+                ignore_errors=True)
+        except Exception:                   # pragma: no cover - not pure
+            again = None
+        counter.rewind(count, t_seen)
+        if again is not None:
+            take = np.isin(again.time, keep)
+            filled = int(take.sum())
+            Y[:filled] = again.outputs[:, take].T
+            X[:filled] = again.states[:, take].T
+    return BlockFailure(cause, t_fail, filled, block, where)
+
+
+
+def _user_frame(exc):
+    """The innermost function of `exc`'s traceback outside this package,
+    numpy, scipy and python-control (a user's callable), or None."""
+    skip = tuple(os.path.dirname(m.__file__) for m in (np, scipy, control))
+    # the package adsc_control (this module's parent's parent)
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    name = None
+    tb = exc.__traceback__
+    while tb is not None:
+        path = os.path.abspath(tb.tb_frame.f_code.co_filename)
+        if not path.startswith(skip + (here,)):
+            name = tb.tb_frame.f_code.co_name
+        tb = tb.tb_next
+    return name
+
+
+def _counted(sys, counter):
+    """`sys` with its right-hand side counted (a new system, same names)."""
+    def updfcn(t, x, u, params):
+        counter.tick(t)
+        return sys.dynamics(t, x, u, params)
+
+    def outfcn(t, x, u, params):
+        return sys.output(t, x, u, params)
+
+    return control.NonlinearIOSystem(
         updfcn, outfcn, inputs=0, outputs=list(sys.output_labels),
-        states=list(sys.state_labels), name=sys.name)
-    return OnePass(fused, leaf_inputs, p)
+        states=list(sys.state_labels), name=sys.name,
+        params=dict(sys.params))
+
+
+def _stock_leaf_inputs(sys, diagram, params):
+    """Leaf inputs by the stock loop: settle the outputs, then map them."""
+    def leaf_inputs(t, x):
+        x = np.asarray(x, dtype=float)
+        y = np.zeros(diagram.inputs.shape[1])
+        merged = diagram.leaf_params(params)
+        for _ in range(len(diagram.leaves) + 1):
+            u_all = diagram.inputs @ y
+            for k, leaf in enumerate(diagram.leaves):
+                y[diagram.outputs[k]] = leaf.output(
+                    t, x[diagram.states[k]], u_all[diagram.input_slices[k]],
+                    merged[k])
+        u_all = diagram.inputs @ y
+        return [u_all[s] for s in diagram.input_slices]
+    return leaf_inputs

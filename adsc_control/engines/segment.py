@@ -3,8 +3,9 @@
 `simulate` (the front door) integrates a run segment by segment, from
 breakpoint to breakpoint; an engine integrates one segment and returns
 a `Segment`, or raises `BlockFailure` when a block raised, carrying what
-was computed up to the last accepted step. The stall rule lives here so
-that both engines apply the same one.
+was computed up to the last accepted step. The `Counter` of a run's
+evaluations and the stall rule live here so that both engines apply the
+same ones.
 """
 
 import math
@@ -12,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ['Segment', 'BlockFailure', 'stalled', 'exhausting', 'needed',
-           'STALL_WINDOW', 'COLLAPSED']
+__all__ = ['Segment', 'BlockFailure', 'Counter', 'BudgetExceeded',
+           'stalled', 'exhausting', 'needed', 'STALL_WINDOW', 'COLLAPSED']
 
 #: Evaluations over which progress is measured to detect a stalled run.
 STALL_WINDOW = 10_000
@@ -60,6 +61,51 @@ class BlockFailure(Exception):
         super().__init__(cause)
         self.cause, self.t, self.filled = cause, float(t), int(filled)
         self.block, self.where = block, where
+
+
+class BudgetExceeded(Exception):
+    """The right-hand side was called more often than allowed."""
+
+    def __init__(self, t):
+        super().__init__(t)
+        self.t = t
+
+
+class Counter:
+    """Right-hand-side evaluations of one run, and the latest time."""
+
+    def __init__(self, limit=None, progress=None, t_start=0.0):
+        self.count, self.t, self.limit = 0, None, limit
+        self.progress = progress
+        self.t_start = t_start          #: when the run started
+        self.best_rate = 0.0            #: fastest pace of a stall window
+
+    def tick(self, t):
+        """One evaluation at time t: count it, enforce the limit, and now
+        and then report the time to `progress`."""
+        self.count += 1
+        self.t = t
+        if self.limit is not None and self.count > self.limit:
+            raise BudgetExceeded(t)
+        if self.progress is not None and not self.count & 255:
+            self.progress(t)
+
+    def pace(self, rate):
+        """The fastest pace (time per evaluation) of a stall window so
+        far, before this one's `rate`; then note `rate`."""
+        best, self.best_rate = self.best_rate, max(self.best_rate, rate)
+        return best
+
+    def rewind(self, count, t):
+        """Forget evaluations made since the count was `count` at `t`."""
+        self.count, self.t = count, t
+
+    def add(self, evaluations, t):
+        """`evaluations` made by a compiled solver, up to time t."""
+        self.count += evaluations
+        self.t = t
+        if self.progress is not None:
+            self.progress(t)
 
 
 def stalled(rate, t, counter, t_final, left):
