@@ -31,6 +31,7 @@ from .convergence import convergence
 from .diagram import block_diagram
 from .rbf import RBFBasis, rbf_approximator, rbf_approximators
 from .lyapunov import lyapunov_view, LyapunovView
+from .tune import tune
 from . import faults, figures, lyapunov, metrics, plants, rbf, sweeps
 
 __version__ = "0.2.0"
@@ -57,5 +58,5 @@ __all__ = [
     'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
     'AdscWarning', 'ParameterWarning', 'SolverWarning', 'EngineWarning',
     'CacheWarning', 'block_diagram', 'RBFBasis', 'rbf_approximator',
-    'rbf_approximators', 'lyapunov_view', 'LyapunovView',
+    'rbf_approximators', 'lyapunov_view', 'LyapunovView', 'tune',
 ]

@@ -28,15 +28,15 @@ CLI = PACKAGE / 'cli'
 def test_cli_is_a_package_of_one_module_per_subcommand():
     assert hasattr(cli, '__path__'), "adsc_control.cli is not a package"
     assert pathlib.Path(cli.__file__) == CLI / '__init__.py'
-    for name in ('reproduce', 'compare', 'sweep', '_common'):
+    for name in ('reproduce', 'compare', 'sweep', 'tune', '_common'):
         assert (CLI / f'{name}.py').is_file(), name
     for old in ('cli.py', 'compare_cli.py', 'sweep_cli.py'):
         assert not (PACKAGE / old).exists(), old
     assert [m.__name__ for m in cli.SUBCOMMANDS] == [
         'adsc_control.cli.reproduce', 'adsc_control.cli.compare',
-        'adsc_control.cli.sweep']
+        'adsc_control.cli.sweep', 'adsc_control.cli.tune']
     sub = build_subparsers()
-    assert sorted(sub) == ['compare', 'reproduce', 'sweep']
+    assert sorted(sub) == ['compare', 'reproduce', 'sweep', 'tune']
 
 
 def build_subparsers():
@@ -296,7 +296,7 @@ def test_top_level_help_lists_the_subcommands(capsys):
     with pytest.raises(SystemExit):
         main(['--help'])
     text = capsys.readouterr().out
-    for command in ('reproduce', 'compare', 'sweep'):
+    for command in ('reproduce', 'compare', 'sweep', 'tune'):
         assert f"\n  {command} " in text, command
     assert 'exit status' in text.lower()
 

@@ -6,6 +6,7 @@ One module per subcommand, each with ``add_parser(subparsers)`` and
 - `reproduce`: ``adsc-control reproduce {case1,case2,case3,all} --out DIR``
 - `compare`: ``adsc-control compare --case 1 --out DIR``
 - `sweep`: ``adsc-control sweep --case 1 --scenarios N --out DIR``
+- `tune`: ``adsc-control tune --case 1 --budget N --out DIR``
 
 and `_common` for what they share (exit codes, the output folder, the
 clock). This module builds the parser and dispatches; the subcommand
@@ -14,7 +15,7 @@ modules never import it.
 
 import argparse
 
-from . import compare, reproduce, sweep
+from . import compare, reproduce, sweep, tune
 from ._common import check_out
 from .reproduce import check_convergence, reproduce_case
 
@@ -22,7 +23,7 @@ __all__ = ['main', 'build_parser', 'reproduce_case', 'check_out',
            'check_convergence', 'SUBCOMMANDS']
 
 #: The subcommand modules, in the order ``--help`` lists them.
-SUBCOMMANDS = (reproduce, compare, sweep)
+SUBCOMMANDS = (reproduce, compare, sweep, tune)
 
 DESCRIPTION = """\
 Reproduce the simulation cases of the adaptive fuzzy DSC paper, compare
@@ -34,6 +35,7 @@ subcommands:
   reproduce   the paper's cases: figures (PNG) and metrics (JSON)
   compare     the paper's law against backstepping and other baselines
   sweep       random actuator-fault scenarios, in parallel
+  tune        the design's error/effort trade-off (Note 7): trials, front
 
 'adsc-control COMMAND --help' describes each. Exit status: 0 on success;
 1 if 'reproduce --check-convergence' finds a figure of merit that has
