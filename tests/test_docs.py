@@ -143,9 +143,9 @@ def public_names(module):
 def test_index_exists(html):
     assert (html / "index.html").is_file()
     text = (html / "index.html").read_text()
-    for page in ("getting_started", "method", "blocks/index", "cases",
-                 "faults", "engines", "sweeps", "baselines", "explorer",
-                 "notebooks", "api/index"):
+    for page in ("getting_started", "method", "theory", "blocks/index",
+                 "diagram", "cases", "faults", "engines", "sweeps", "tune",
+                 "baselines", "explorer", "notebooks", "api/index"):
         assert (html / f"{page}.html").is_file(), page
         assert f'href="{page}.html"' in text, page
 
