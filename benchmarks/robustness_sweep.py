@@ -9,7 +9,7 @@ with |f0| <= 0.1 and an onset t1 in [0, 15] s (the paper's fault model
 and max|e| on [t1 + 2, 20] s. It prints one line per scenario and a
 summary: how many stayed bounded, the worst error, and the scenario it
 came from. For faults of every kind of the library, see
-``adsc-control sweep`` (adsc_control/sweep_cli.py).
+``adsc-control sweep`` (adsc_control/cli/sweep.py).
 """
 
 import argparse
@@ -20,6 +20,16 @@ import numpy as np
 
 import adsc_control as ac
 from adsc_control.sweeps import SerialExecutor, sweep
+
+
+_CASE = []
+
+
+def _case():
+    """Case 1, one object: serial sweeps of it reuse its built loops."""
+    if not _CASE:
+        _CASE.append(ac.paper_case(1))
+    return _CASE[0]
 
 
 def draw(rng):
@@ -62,7 +72,7 @@ def run(scenario, max_evaluations=300_000, engine='numba'):
 
     Returns (bounded, max|e| after t1 + 2, message).
     """
-    table, traces = sweep(ac.paper_case(1), [scenario], engine=engine,
+    table, traces = sweep(_case(), [scenario], engine=engine,
                           executor=SerialExecutor(), progress=False,
                           keep=['e'], max_evaluations=max_evaluations)
     bounded = bool(table.success[0]) and np.isfinite(table.max_abs_e[0])
@@ -79,7 +89,7 @@ def main(argv=None):
     rng = np.random.default_rng(args.seed)
     drawn = [draw(rng) for _ in range(args.scenarios)]
     start = time.perf_counter()
-    table, traces = sweep(ac.paper_case(1), [s for s, _ in drawn],
+    table, traces = sweep(_case(), [s for s, _ in drawn],
                           engine=args.engine, executor=args.workers,
                           keep=['e'], max_evaluations=300_000)
     errors = _late_error(table, traces)

@@ -10,7 +10,7 @@ import pytest
 
 import adsc_control as ac
 from adsc_control.metrics import case_metrics
-from adsc_control import sweep_cli
+from adsc_control.cli import sweep as sweep_cli
 from adsc_control.faults import FAULTS
 from adsc_control.sweeps import (ClosedLoop, SerialExecutor, grid,
                                  random_faults, sweep)
@@ -33,7 +33,7 @@ def _scenarios():
 
 
 def _same(a, b):
-    cols = [c for c in a.columns if c != 'wall_time_s']
+    cols = [c for c in a.columns if c not in ('wall_time_s', 'cpu_time_s')]
     pd.testing.assert_frame_equal(a[cols], b[cols])
 
 
@@ -90,6 +90,112 @@ def test_numba_is_the_default_and_matches_a_direct_run(short_case):
         engine='numba', tolerance='scipy',
         params={'tau3': 0.04, 'c1': 2.7}).rhs_evaluations
     assert loose['evaluations'][0] < direct.rhs_evaluations
+
+
+def _direct(case, scenario, windows):
+    """A scenario run by hand: its loop built here, `simulate` at the
+    converged tolerance, `case_metrics` of the response."""
+    from adsc_control.cases import TOLERANCES
+    from adsc_control.closed_loop import adsc_closed_loop
+    from adsc_control.sweeps.fault_model import kind_fault
+    loop = adsc_closed_loop(case.plant, kind_fault(scenario['fault']),
+                            case.reference, case.design)
+    base = dict(zip(case.closed_loop.state_labels, case.initial_state))
+    x0 = [base.get(s, 0.0) for s in loop.state_labels]
+    params = {k: v for k, v in scenario.items() if k != 'fault'}
+    resp = ac.simulate(loop, case.timepts(), x0, params=params,
+                       engine='numba', record_steps=True, ignore_errors=True,
+                       solve_ivp_kwargs=TOLERANCES['converged'])
+    if not resp.success:
+        return resp, None
+    return resp, case_metrics(resp, windows=windows)
+
+
+def test_fault_rows_on_a_pool_are_direct_runs_to_1e_9(short_case):
+    """Random fault scenarios on a process pool (twice: the second sweep
+    finds its loops built), against `simulate` run directly."""
+    # dead_zone, bias, and a saturation that diverges (a failed row)
+    scenarios = random_faults(3, seed=5, t1=(0.2, 1.0),
+                              kinds=['dead_zone', 'bias', 'saturation'])
+    with ProcessPoolExecutor(2) as pool:
+        first = sweep(short_case, scenarios, executor=pool, progress=False,
+                      chunksize=1)
+        again = sweep(short_case, scenarios[::-1], executor=pool,
+                      progress=False, chunksize=2)
+    _same(first, again.iloc[::-1].set_axis(first.index)[first.columns])
+    windows = [(1.0, T), (0.0, 1.0), (1.0, T)]
+    for k, scenario in enumerate(scenarios):
+        resp, direct = _direct(short_case, scenario, windows)
+        row = first.loc[k]
+        assert row['evaluations'] == resp.rhs_evaluations
+        assert row['success'] == resp.success == (k != 2)
+        if not resp.success:
+            assert row['message'] == resp.message
+            assert row['t_end'] == resp.time[-1] < T
+            continue
+        got = [row['max_abs_e'], row['max_abs_e_0_1'], row['rms_e_0_1'],
+               row['max_abs_e_1_1.5'], row['rms_e_1_1.5'],
+               row['peak_abs_u'], row['control_energy'],
+               row['delta_hat_min'], row['delta_hat_max']]
+        want = [direct['windows'][0]['max_abs_e'],
+                direct['windows'][1]['max_abs_e'],
+                direct['windows'][1]['rms_e'],
+                direct['windows'][2]['max_abs_e'],
+                direct['windows'][2]['rms_e'],
+                direct['peak_abs_u'], direct['control_energy'],
+                *direct['delta_hat_range']]
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=0)
+
+
+def _worker_state():
+    """What a process keeps: its tokens, and by structure the engines a
+    loop is warm for and the loop's id (a forked child's inherited
+    objects keep their parent's ids)."""
+    from adsc_control.sweeps import worker
+    return (list(worker._TARGETS),
+            {key[1]: (sorted(loop.warm), id(loop))
+             for key, loop in worker._LOOPS.items()})
+
+
+def test_workers_keep_the_loops_of_a_case_across_sweeps(short_case):
+    scenarios = [{'fault': 'bias', 't1': 0.4, 'f0': 0.05},
+                 {'fault': 'dead_zone', 't1': 0.5}]
+    other = ac.paper_case(1, t_final=1.0)
+    with ProcessPoolExecutor(1) as pool:
+        sweep(short_case, scenarios, executor=pool, progress=False)
+        tokens, loops = pool.submit(_worker_state).result()
+        assert len(tokens) == 1
+        assert {s: warm for s, (warm, _) in loops.items()} == {
+            ('kind', 'bias'): ['numba'], ('kind', 'dead_zone'): ['numba']}
+        # the same case again: the same token, the very same loops
+        sweep(short_case, scenarios[:1], executor=pool, progress=False)
+        assert pool.submit(_worker_state).result() == (tokens, loops)
+        sweep(other, scenarios[:1], executor=pool, progress=False)
+        assert len(pool.submit(_worker_state).result()[0]) == 2
+
+
+def test_a_pool_forked_later_is_born_with_the_loops(short_case):
+    import multiprocessing
+    from adsc_control.sweeps import driver, worker
+    fork = multiprocessing.get_context('fork')
+    spawn = multiprocessing.get_context('spawn')
+    scenarios = [{'fault': 'bias', 't1': 0.4, 'f0': 0.05}, {'tau3': 0.03}]
+    with ProcessPoolExecutor(1, mp_context=spawn) as pool:
+        assert not driver._forks_later(pool)
+    with ProcessPoolExecutor(1, mp_context=fork) as pool:
+        assert driver._forks_later(pool)
+        serial = sweep(short_case, scenarios, executor=SerialExecutor(),
+                       progress=False)
+        worker._LOOPS.clear()
+        worker._TARGETS.clear()
+        pooled = sweep(short_case, scenarios, executor=pool, progress=False)
+        assert not driver._forks_later(pool)        # started now
+        # warmed here before the fork: the worker has these very loops
+        ours = _worker_state()
+        assert {s: warm for s, (warm, _) in ours[1].items()} == {
+            ('kind', 'bias'): ['numba'], None: ['numba']}
+        assert pool.submit(_worker_state).result() == ours
+    _same(serial, pooled)
 
 
 def test_a_diverging_or_refused_scenario_is_a_failed_row(short_case):

@@ -54,7 +54,7 @@ def _scenarios(deaths, count=4):
 
 
 def _figures(table):
-    return table.drop(columns=['wall_time_s', 'die'])
+    return table.drop(columns=['wall_time_s', 'cpu_time_s', 'die'])
 
 
 @pytest.fixture(scope="module")
@@ -151,7 +151,7 @@ def test_a_case_onset_at_zero_starts_a_swapped_in_fault_at_zero():
                          {'fault': 'float_fault', 't1': 0.0},
                          {'fault': 'float_fault', 't1': 5.0}],
                   engine='python', executor=SerialExecutor(), progress=False)
-    figures = table.drop(columns=['t1', 'wall_time_s'])
+    figures = table.drop(columns=['t1', 'wall_time_s', 'cpu_time_s'])
     pd.testing.assert_series_equal(figures.loc[0], figures.loc[1],
                                    check_names=False)
     assert table.max_abs_e[0] != table.max_abs_e[2]
@@ -164,7 +164,8 @@ def test_a_case_without_fault_starts_a_swapped_in_fault_at_5_s():
                          {'fault': 'bias', 'f0': 0.5, 't1': 0.0,
                           't_final': 1.0}],
                   engine='python', executor=SerialExecutor(), progress=False)
-    figures = table.drop(columns=['t1', 't_final', 'wall_time_s'])
+    figures = table.drop(columns=['t1', 't_final', 'wall_time_s',
+                                  'cpu_time_s'])
     pd.testing.assert_series_equal(figures.loc[0], figures.loc[1],
                                    check_names=False)
     assert table.max_abs_e_0_1[0] != table.max_abs_e_0_1[2]

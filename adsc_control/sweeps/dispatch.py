@@ -13,7 +13,6 @@ failed row saying so, every other gets its row.
 import collections
 import concurrent.futures as cf
 import os
-import uuid
 
 from .isolate import Isolator, worker_died
 from .worker import run_chunk, warm
@@ -110,14 +109,19 @@ class _NoBar:
         pass
 
 
-def _warm(pool, token, payload, blocks, jobs, options, bar):
+def _warm(pool, token, payload, blocks, jobs, options, bar, warmed=()):
     """One task per loop structure: each program compiled by one worker.
 
     The others load it from numba's disk cache. A worker that dies here
     only costs the warm-up: the pool is rebuilt and the chunks go on.
+    Structures in `warmed` (loaded by the driver before it forked the
+    workers) are skipped.
     """
+    structures = [s for s in dict.fromkeys(job[1] for job in jobs)
+                  if s not in warmed]
+    if not structures:
+        return
     bar.set_description('sweep (compiling)')
-    structures = list(dict.fromkeys(job[1] for job in jobs))
     pending = {}
     for s in structures:
         future, generation = pool.submit(warm, token, payload,
@@ -140,12 +144,14 @@ def _warm(pool, token, payload, blocks, jobs, options, bar):
     bar.reset(len(jobs))            # the rate and ETA of the runs only
 
 
-def run(executor, target, payload, blocks, jobs, options, size, progress):
+def run(executor, target, token, payload, blocks, jobs, options, size,
+        progress, warmed=()):
     """Run `jobs` in chunks of `size` on `executor`; results by index.
 
-    Returns a list of ``(row, traces)``, one per job, in order.
+    `token` names what the workers may keep (`worker.run_chunk`);
+    `warmed` are structures the workers need not warm (they inherit
+    them). Returns a list of ``(row, traces)``, one per job, in order.
     """
-    token = uuid.uuid4().hex
     chunks = collections.deque(jobs[i:i + size]
                                for i in range(0, len(jobs), size))
     pool = _Pool(executor)
@@ -157,7 +163,7 @@ def run(executor, target, payload, blocks, jobs, options, size, progress):
     in_pool = 0                     # of them, chunks on the pool
     try:
         if options['engine'] == 'numba':
-            _warm(pool, token, payload, blocks, jobs, options, bar)
+            _warm(pool, token, payload, blocks, jobs, options, bar, warmed)
         while pending or chunks:
             while chunks and in_pool < window:
                 chunk = chunks.popleft()

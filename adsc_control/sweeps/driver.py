@@ -2,11 +2,13 @@
 
 import concurrent.futures as cf
 import dataclasses
+import hashlib
 import importlib.util
 import math
 import numbers
 import os
 import pickle
+import uuid
 import warnings
 
 from ..cases import TOLERANCES
@@ -15,7 +17,7 @@ from ..simulation import ENGINES
 from .dispatch import run, workers
 from .limits import check_memory, check_windows
 from .plan import Target, resolve
-from .worker import default_windows
+from .worker import default_windows, preload
 
 __all__ = ['sweep', 'SerialExecutor']
 
@@ -172,16 +174,54 @@ def _chunksize(chunksize, n, workers):
     return int(chunksize)
 
 
-def _payload(target, executor):
-    if isinstance(executor, SerialExecutor):
-        return target
+def _payload(target, blocks, executor):
+    """(token, payload, blocks): what the workers are sent, and its name.
+
+    For worker processes the target and each fault block are pickled
+    once, here, and the token is their digest: a worker that ran a sweep
+    of the same case keeps its loops. In this process (SerialExecutor)
+    they go as they are, under the same digest (the loops of an equal
+    case are reused), or a token of their own if they do not pickle.
+    """
+    serial = isinstance(executor, SerialExecutor)
+    digest = hashlib.sha256()
     try:
-        return pickle.dumps(target)
+        payload = pickle.dumps(target)
+        digest.update(payload)
+        blobs = {}
+        for j, block in enumerate(blocks):
+            blobs[j] = pickle.dumps(block)
+            digest.update(b'%d:' % len(blobs[j]) + blobs[j])
     except Exception as exc:
-        raise TypeError(f"case must pickle to go to worker processes "
-                        f"({type(exc).__name__}: {exc}); define its "
-                        f"functions at module level, or sweep on "
-                        f"SerialExecutor()") from exc
+        if serial:                  # unpicklable: fine in this process
+            return uuid.uuid4().hex, target, dict(enumerate(blocks))
+        raise TypeError(f"case and fault blocks must pickle to go to "
+                        f"worker processes ({type(exc).__name__}: {exc}); "
+                        f"define their functions at module level, or "
+                        f"sweep on SerialExecutor()") from exc
+    if serial:                      # and the very blocks (see _target)
+        for block in blocks:
+            digest.update(b'id:%d' % id(block))
+        return digest.hexdigest(), target, dict(enumerate(blocks))
+    return digest.hexdigest(), payload, blobs
+
+
+def _forks_later(executor):
+    """Whether `executor` will fork its workers from this process.
+
+    A ProcessPoolExecutor with the fork start method that has started
+    none yet (it starts them at its first task): they will inherit what
+    this process has loaded.
+    """
+    if not isinstance(executor, cf.ProcessPoolExecutor) \
+            or getattr(executor, '_processes', None):
+        return False
+    context = getattr(executor, '_mp_context', None)
+    try:
+        return context is not None and \
+            context.get_start_method() == 'fork'
+    except Exception:                               # pragma: no cover
+        return False
 
 
 def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
@@ -243,7 +283,10 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         name), ``max_abs_e`` (on [windows[1][0], T]), ``max_abs_e_<a>_<b>``
         and ``rms_e_<a>_<b>`` per window, ``peak_abs_u``,
         ``delta_hat_min``, ``delta_hat_max``, ``t_end``, ``success``,
-        ``message``, ``evaluations``, ``wall_time_s``. With `keep`, also
+        ``message``, ``evaluations``, ``wall_time_s`` and
+        ``cpu_time_s`` (of the run: its `simulate` call, in the process
+        that ran it; the CPU time is the fairer measure on a loaded
+        machine). With `keep`, also
         a Dataset of the kept outputs over (scenario, time), NaN after a
         failed run stops.
 
@@ -276,7 +319,11 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
     process. Each worker builds or loads the compiled loop once per
     fault structure and changes only run-time parameters, so the same
     scenarios give the same numbers serially, in a process pool and on
-    dask.
+    dask. A worker keeps its loops for later sweeps of the same case (a
+    pool or dask cluster used again starts at once), and a process pool
+    that will fork its workers from this process (Linux, none started
+    yet) gets the library's loops loaded here first, so that its workers
+    are born with them instead of each loading them.
     """
     target = Target(case)
     scenarios = _scenarios(scenarios)
@@ -300,9 +347,15 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
     pool, owned = _executor(executor)
     try:
         size = _chunksize(chunksize, len(jobs), workers(pool))
-        payload = _payload(target, pool)
-        results = run(pool, target, payload, blocks, jobs, options, size,
-                      progress)
+        token, payload, sent = _payload(target, blocks, pool)
+        warmed = ()
+        if _forks_later(pool):
+            # the workers are forked from here at the first task: load the
+            # library's loops once, here, rather than once per worker
+            warmed = preload(token, target, list(dict.fromkeys(
+                job[1] for job in jobs)), options)
+        results = run(pool, target, token, payload, sent, jobs, options,
+                      size, progress, warmed)
     finally:
         if owned:
             pool.shutdown(wait=True, cancel_futures=True)

@@ -1,9 +1,14 @@
 """A sweep's worker side: run chunks of jobs, keep built loops.
 
-A worker process keeps, per sweep (its token), the target it was sent
-and every closed loop it built from it (one per fault kind or block), so
-that compiled code is built or loaded once per process and each scenario
-only changes run-time ``params`` and the initial state.
+A worker process keeps, per token, the target it was sent and every
+closed loop it built from it (one per fault kind or block), so that
+compiled code is built or loaded once per process and each scenario only
+changes run-time ``params`` and the initial state. On a process pool or
+dask the token is a digest of what the worker is sent (the pickled
+target and fault blocks): a later sweep of the same case on the same
+workers finds its loops built and their code loaded. A driver that is
+about to fork its workers can `preload` the loops itself: the workers
+are then born with them.
 """
 
 import collections
@@ -20,7 +25,8 @@ from ..closed_loop import adsc_closed_loop
 from ..simulation import simulate
 from .fault_model import kind_fault
 
-__all__ = ['run_chunk', 'warm', 'metrics', 'default_windows', 'failed_row']
+__all__ = ['run_chunk', 'warm', 'preload', 'metrics', 'default_windows',
+           'failed_row']
 
 _LOCK = threading.Lock()
 _TARGETS = collections.OrderedDict()        # token -> Target
@@ -43,6 +49,7 @@ class _Loop:
 
     def __init__(self, system, x0):
         self.system, self.x0 = system, x0
+        self.warm = set()           # engines whose code is loaded
         labels = list(system.state_labels)
         slots = {label: [k] for k, label in enumerate(labels)}
         for k, label in enumerate(labels):
@@ -63,17 +70,34 @@ class _Loop:
         return x
 
 
+def _forget(token):
+    _TARGETS.pop(token, None)
+    for key in [k for k in _LOOPS if k[0] == token]:
+        del _LOOPS[key]
+
+
 def _target(token, payload):
+    """The target of `token`: unpickled once per process, or `payload`.
+
+    A target given as an object (this process: SerialExecutor, or the
+    driver's `preload`) reuses the loops of its token only if it is the
+    very object they were built from: an equal pickle may hide a
+    function redefined since (pickled by name).
+    """
     with _LOCK:
         target = _TARGETS.get(token)
+        if target is not None and not isinstance(payload, bytes) \
+                and target is not payload:
+            _forget(token)
+            target = None
         if target is None:
             target = pickle.loads(payload) if isinstance(payload, bytes) \
                 else payload
             _TARGETS[token] = target
             while len(_TARGETS) > _MAX_TARGETS:
-                old, _ = _TARGETS.popitem(last=False)
-                for key in [k for k in _LOOPS if k[0] == old]:
-                    del _LOOPS[key]
+                _forget(next(iter(_TARGETS)))
+        else:
+            _TARGETS.move_to_end(token)
         return target
 
 
@@ -89,8 +113,12 @@ def _loop(token, target, structure, blocks):
     else:
         case = target.case
         what, which = structure
-        fault = kind_fault(which, t1=target.t1) if what == 'kind' \
-            else blocks[which]
+        if what == 'kind':
+            fault = kind_fault(which, t1=target.t1)
+        else:                       # pickled by the driver, once
+            fault = blocks[which]
+            if isinstance(fault, bytes):
+                fault = pickle.loads(fault)
         system = adsc_closed_loop(case.plant, fault, case.reference,
                                   case.design)
         base = dict(zip(target.system.state_labels, target.x0))
@@ -137,21 +165,20 @@ def metrics(resp, windows, T):
     reached = [(k, w) for k, w in enumerate(spans)
                if t[0] <= w[0] and w[1] <= t[-1]
                and ((t >= w[0]) & (t <= w[1])).any()]
-    if reached:
-        fig = signal_figures(t, s['e'], s['u'], s['delta_hat'],
-                             [w for _, w in reached])
-        for (k, _), w in zip(reached, fig['windows']):
-            if k == 0:
-                row['max_abs_e'] = w['max_abs_e']
-            else:
-                row[names[k].format('max_abs')] = w['max_abs_e']
-                row[names[k].format('rms')] = w['rms_e']
-    whole = signal_figures(t, s['e'], s['u'], s['delta_hat'],
-                           [(t[0], t[-1])])
-    row.update(peak_abs_u=whole['peak_abs_u'],
-               control_energy=whole['control_energy'],
-               delta_hat_min=whole['delta_hat_range'][0],
-               delta_hat_max=whole['delta_hat_range'][1],
+    # one pass: the windows reached, and the whole run's figures (peak
+    # |u|, control energy, the range of δ̂ do not depend on the windows)
+    fig = signal_figures(t, s['e'], s['u'], s['delta_hat'],
+                         [w for _, w in reached])
+    for (k, _), w in zip(reached, fig['windows']):
+        if k == 0:
+            row['max_abs_e'] = w['max_abs_e']
+        else:
+            row[names[k].format('max_abs')] = w['max_abs_e']
+            row[names[k].format('rms')] = w['rms_e']
+    row.update(peak_abs_u=fig['peak_abs_u'],
+               control_energy=fig['control_energy'],
+               delta_hat_min=fig['delta_hat_range'][0],
+               delta_hat_max=fig['delta_hat_range'][1],
                t_end=float(t[-1]))
     return row
 
@@ -171,7 +198,7 @@ def _run(target, loop, job, options):
     index, structure, params, initial, t_final = job
     pts = _timepts(target, t_final)
     resp, error = None, None
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         resp = simulate(loop.system, pts, loop.initial(initial),
                         params=params or None, engine=options['engine'],
@@ -188,14 +215,16 @@ def _run(target, loop, job, options):
     except SystemExit as exc:       # sys.exit in a block: this run only
         error = exc
     wall = time.perf_counter() - start
+    cpu = time.process_time() - cpu
     if resp is None:
         message = _exit_message(error) if isinstance(error, SystemExit) \
             else f"{type(error).__name__}: {error}"
-        return failed_row(target, job, options, message, wall)
+        return failed_row(target, job, options, message, wall, cpu)
     row = metrics(resp, options['windows'], float(pts[-1]))
     row.update(success=bool(resp.success),
                message='' if resp.success else str(resp.message),
-               evaluations=int(resp.rhs_evaluations), wall_time_s=wall)
+               evaluations=int(resp.rhs_evaluations), wall_time_s=wall,
+               cpu_time_s=cpu)
     traces = None
     if options['keep']:
         traces = {}
@@ -208,7 +237,7 @@ def _run(target, loop, job, options):
     return index, row, traces
 
 
-def failed_row(target, job, options, message, wall=0.0):
+def failed_row(target, job, options, message, wall=0.0, cpu=0.0):
     """The result of a scenario that has no response: NaN, `message`.
 
     Returns
@@ -219,7 +248,7 @@ def failed_row(target, job, options, message, wall=0.0):
     pts = _timepts(target, job[4])
     row = metrics(None, options['windows'], float(pts[-1]))
     row.update(success=False, message=message, evaluations=0,
-               wall_time_s=wall)
+               wall_time_s=wall, cpu_time_s=cpu)
     traces = {name: np.full(pts.size, np.nan) for name in options['keep']} \
         if options['keep'] else None
     return job[0], row, traces
@@ -230,9 +259,13 @@ def warm(token, payload, blocks, structure, options):
 
     Run once per structure before the chunks, so that each program is
     compiled by one worker while the others load it from the disk cache.
+    A loop this process has already warmed for the engine is left as it
+    is.
     """
     target = _target(token, payload)
     loop = _loop(token, target, structure, blocks)
+    if options['engine'] in loop.warm:
+        return structure
     t0 = float(target.timepts[0])
     try:
         simulate(loop.system, [t0, t0 + 1e-6], loop.x0,
@@ -242,7 +275,38 @@ def warm(token, payload, blocks, structure, options):
             raise
     except (Exception, SystemExit):  # the scenarios will say what is wrong
         pass
+    loop.warm.add(options['engine'])
     return structure
+
+
+def preload(token, target, structures, options, budget_s=3.0):
+    """Warm the loops of `structures` in this process (the driver).
+
+    For a driver about to fork its workers: they are born with the
+    target, the loops and their loaded code, and neither unpickle nor
+    load anything. Only the library's loops (the case's own, a fault
+    kind's) are run here: a fault block of the user's might end the
+    process. Stops, leaving the rest to the workers, once one structure
+    took more than `budget_s` CPU seconds (compiling: a cold cache,
+    better done by several workers at once).
+
+    Returns
+    -------
+    list
+        The structures warmed.
+    """
+    done = []
+    for structure in structures:
+        ours = target.case is not None and (structure is None
+                                            or structure[0] == 'kind')
+        if not ours:
+            continue
+        start = time.process_time()
+        warm(token, target, {}, structure, options)
+        done.append(structure)
+        if time.process_time() - start > budget_s:
+            break
+    return done
 
 
 def run_chunk(token, payload, blocks, jobs, options):
