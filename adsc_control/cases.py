@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 from ._validate import positive_float, sequence, finite_float
-from .blocks import theta_name, x_name
-from .closed_loop import adsc_closed_loop, state_vector
+from .blocks import x_name
+from .closed_loop import adsc_closed_loop, initial_estimates, state_vector
 from .design import ADSCDesign, adsc_design
 from .faults import actuator_fault
 from .plants import (SHIP_GAIN, case1_plant, manipulator_plant,
@@ -19,13 +19,18 @@ from .simulation import simulate
 __all__ = ['PaperCase', 'paper_case', 'OVERRIDES', 'TOLERANCES']
 
 #: Names `paper_case` accepts as overrides (the paper's symbols).
+#: The method family's options (see `adsc_design`) are among them.
 OVERRIDES = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
              'theta0', 'delta0', 'b0', 'x0', 'fault', 't1', 'rho', 'f0',
-             't_final')
+             't_final', 'delta_bounds', 'theta_max', 'proj_eps', 'u_limits',
+             't_limits', 'adaptation', 'direction', 'gamma_zeta', 'zeta0',
+             'output_bound')
 
 
 _DESIGN_NAMES = ('c', 'eps', 'mu', 'vartheta', 'eta', 'Phi', 'tau', 'pi',
-                 'theta0', 'delta0', 'b0')
+                 'theta0', 'delta0', 'b0', 'delta_bounds', 'theta_max',
+                 'proj_eps', 'u_limits', 't_limits', 'adaptation',
+                 'direction', 'gamma_zeta', 'zeta0', 'output_bound')
 
 
 @dataclasses.dataclass(eq=False)
@@ -246,7 +251,11 @@ def paper_case(number, **overrides):
         a brush DC motor (64)), 3 (ship autopilot (65)).
     **overrides
         Any of ``c, eps, mu, vartheta, eta, Phi, tau, pi, theta0, delta0,
-        b0`` (design, see `adsc_design`), ``x0`` (plant initial state),
+        b0`` (design, see `adsc_design`), the method family's options
+        ``delta_bounds, theta_max, proj_eps, u_limits, t_limits,
+        adaptation, direction, gamma_zeta, zeta0, output_bound`` (see
+        `adsc_design` and ``docs/method_family.md``), ``x0`` (plant
+        initial state),
         ``fault`` (bool), ``t1``, ``rho``, ``f0`` (fault, see
         `actuator_fault`) and ``t_final``.
 
@@ -320,11 +329,17 @@ def paper_case(number, **overrides):
             raise ValueError(f"fault=False takes no {given}; pass fault=True "
                              f"to set them")
         fault = actuator_fault()
+    if design.output_bound is not None:
+        e0 = x0[0] - float(reference.output(0.0, [], [])[0])
+        if not abs(e0) < design.output_bound:
+            raise ValueError(f"output_bound must exceed |e(0)| = "
+                             f"|x1(0) - yd(0)| = {abs(e0):.6g} (the barrier "
+                             f"holds the error inside the bound it starts "
+                             f"in); got output_bound="
+                             f"{design.output_bound!r}")
     closed_loop = adsc_closed_loop(plant, fault, reference, design)
     initial = {x_name(i): x0[i - 1] for i in range(1, n + 1)}
-    initial.update({theta_name(i): design.theta0[i - 1]
-                    for i in design.approximated_steps})
-    initial['delta_hat'] = design.delta0
+    initial.update(initial_estimates(design))
     return PaperCase(number=number, title=preset['title'], plant=plant,
                      fault=fault, reference=reference, design=design,
                      closed_loop=closed_loop,

@@ -6,12 +6,60 @@ import control
 
 from .blocks import (fhat_name, f_name, filtered_name, surface_name,
                      virtual_name, x_name)
-from .controller import adsc_controller
+from .controller import BARRIER_SIGNAL, NUSSBAUM_STATE, adsc_controller
 from .design import ADSCDesign
 from .filters import dsc_filter
 from .fuzzy import fuzzy_approximator
 
-__all__ = ['adsc_closed_loop', 'state_vector']
+__all__ = ['adsc_closed_loop', 'adsc_approximators', 'initial_estimates',
+           'state_vector']
+
+
+def adsc_approximators(design):
+    """The approximator blocks of a design, one per approximated step.
+
+    The paper's `fuzzy_approximator`; where the design projects θ̂_i
+    (`adsc_design`'s `theta_max`), the same law through the ball
+    projection (`adsc_control.baselines.projected_approximator`, with the
+    parameters ``theta{i}_max`` and ``theta{i}_eps``).
+
+    Returns
+    -------
+    list of Block
+    """
+    if not isinstance(design, ADSCDesign):
+        raise TypeError(f"design must be an ADSCDesign (see adsc_design); "
+                        f"got {design!r}")
+    blocks = []
+    for i in design.approximated_steps:
+        args = (design.basis(i), design.Phi[i - 1], design.eta[i - 1],
+                design.theta0[i - 1])
+        radius = design.theta_max[i - 1] if design.theta_max else None
+        if radius is None:
+            blocks.append(fuzzy_approximator(*args))
+        else:
+            # the projected block lives with the baselines for now
+            from .baselines.projection import projected_approximator
+            blocks.append(projected_approximator(
+                *args, theta_max=radius, eps=design.proj_eps,
+                eps_key=f'theta{i}_eps'))
+    return blocks
+
+
+def initial_estimates(design):
+    """The estimates' initial values of a design, by state name.
+
+    ``theta{i}`` = θ̂_i^0 for each approximated step, and ``delta_hat`` =
+    δ̂(0) or ``zeta`` = ζ(0) (unknown direction; nothing when δ̂ is
+    held). The auxiliary system λ of actuator limits starts at 0.
+    """
+    values = {f'theta{i}': design.theta0[i - 1]
+              for i in design.approximated_steps}
+    if design.estimate == 'delta_hat':
+        values['delta_hat'] = design.delta0
+    elif design.estimate == NUSSBAUM_STATE:
+        values[NUSSBAUM_STATE] = design.zeta0
+    return values
 
 
 def _require(sys, what, inputs=(), outputs=()):
@@ -143,10 +191,7 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
             raise ValueError(f"{what} must hold {want} blocks for this "
                              f"design (order {n}); got {len(given)}")
     if approximators is None:
-        approximators = [
-            fuzzy_approximator(design.basis(i), design.Phi[i - 1],
-                               design.eta[i - 1], design.theta0[i - 1])
-            for i in steps]
+        approximators = adsc_approximators(design)
     if filters is None:
         filters = [dsc_filter(design.tau[i - 2], index=i)
                    for i in range(2, n + 1)]
@@ -184,6 +229,9 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
     out('e', controller, surface_name(1))
     for label in ('u', 'delta_hat', 'alpha'):
         out(label, controller, label)
+    for label in (NUSSBAUM_STATE, BARRIER_SIGNAL):
+        if label in controller.output_labels:
+            out(label, controller, label)
     out('v', fault, 'v')
     if 'rho' in fault.output_labels:
         out('rho', fault, 'rho')
@@ -208,6 +256,12 @@ def adsc_closed_loop(plant, fault, reference, design, *, approximators=None,
     if len(set(states)) != len(states):
         states = None           # fall back on python-control's names
     connections = list(connections)
+    if BARRIER_SIGNAL in controller.output_labels and 1 in steps:
+        # under an output bound approximator 1 adapts on q_1, not S_1
+        target = f'{approximators[0].name}.{surface_name(1)}'
+        if target not in {c[0] for c in connections}:
+            connections.append([target,
+                                f'{controller.name}.{BARRIER_SIGNAL}'])
     if connections:
         # every other input by name, as interconnect would do
         rerouted = {c[0] for c in connections}

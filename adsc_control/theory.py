@@ -7,7 +7,8 @@ import numpy as np
 from ._validate import positive_float
 from .design import ADSCDesign
 
-__all__ = ['stability_conditions', 'StabilityReport', 'Condition']
+__all__ = ['stability_conditions', 'StabilityReport', 'Condition',
+           'option_notes']
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +43,7 @@ class StabilityReport:
     phi: float
     conditions: tuple
     phi_max: object
+    notes: tuple = ()   #: what the options of the design change
 
     @property
     def all_hold(self):
@@ -56,7 +58,40 @@ class StabilityReport:
                          f"{c.rhs:<10.4g} {mark}  (phi <= {c.phi_bound:.4g})")
         best = "none" if self.phi_max is None else f"{self.phi_max:.4g}"
         lines.append(f"  largest phi for which all hold: {best}")
+        lines.extend(f"  note: {note}" for note in self.notes)
         return "\n".join(lines)
+
+
+def option_notes(design):
+    """What each option of the design does to Theorem 1, in words."""
+    notes = []
+    if design.delta_bounds is not None or any(
+            r is not None for r in design.theta_max):
+        notes.append("projection: (51)-(55) unchanged; the projected "
+                     "estimates' terms of dV/dt only decrease, provided "
+                     "delta = 1/rho and each theta_i* lie in the inner "
+                     "sets (Lavretsky and Gibson 2011)")
+    if design.adaptation == 'held':
+        notes.append("adaptation='held': not covered; without the delta_hat "
+                     "law (43) the proof does not apply (rho u keeps the "
+                     "unknown rho)")
+    if design.u_limits is not None:
+        notes.append("u_limits: the conditions hold for Z_i = S_i - "
+                     "lambda_i when rho = 1; under a fault the residual "
+                     "b0 (rho - 1)(sat(u) - u) is not covered")
+    if design.direction == 'unknown':
+        notes.append("direction='unknown': (55) does not apply (no leak on "
+                     "zeta); (51)-(54) with the Nussbaum lemma of Ge and "
+                     "Wang (2002) give bounded signals for a constant "
+                     "gain of unknown sign; a gain that changes sign in "
+                     "time (a reversal) is not covered by that lemma")
+    if design.output_bound is not None:
+        notes.append(f"output_bound = {design.output_bound:g}: (51) is "
+                     f"unchanged for the barrier V_1 = (k_b^2/2) log(k_b^2/"
+                     f"(k_b^2 - S_1^2)) (since log(1/(1-s)) <= s/(1-s)); "
+                     f"bounded V gives |e(t)| < k_b whenever |e(0)| < k_b "
+                     f"(Tee, Ge and Tay 2009)")
+    return tuple(notes)
 
 
 def stability_conditions(design, phi):
@@ -75,6 +110,11 @@ def stability_conditions(design, phi):
     stability itself (a design may violate them and still track, or
     satisfy them for a tiny φ whose bound sqrt(P_0/φ) is useless, and
     P_0 holds constants H_iM nobody knows).
+
+    A design with options of the method family (see `adsc_design`) gets
+    the same rows, with (55) left out where there is no δ̂ law
+    (``adaptation='held'``, ``direction='unknown'``), and `notes` saying
+    what each option changes, or that it is not covered.
 
     Parameters
     ----------
@@ -115,8 +155,10 @@ def stability_conditions(design, phi):
         eta = design.eta[i - 1]
         rows.append(Condition('(54)', f'eta_{i} >= 2 phi lmax(Phi_{i}^-1)',
                               eta, 2 * phi * lam, eta / (2 * lam)))
-    rows.append(Condition('(55)', f'pi_{n} >= 2 phi', design.pi, 2 * phi,
-                          design.pi / 2))
+    if design.estimate == 'delta_hat':
+        rows.append(Condition('(55)', f'pi_{n} >= 2 phi', design.pi,
+                              2 * phi, design.pi / 2))
     best = min(r.phi_bound for r in rows)
     return StabilityReport(phi=phi, conditions=tuple(rows),
-                           phi_max=best if best > 0 else None)
+                           phi_max=best if best > 0 else None,
+                           notes=option_notes(design))

@@ -56,3 +56,19 @@ def test_stability_conditions_bad_input(args, err, match):
     design = paper_case(1).design if args[0] is None else args[0]
     with pytest.raises(err, match=match):
         stability_conditions(design, args[1])
+
+
+def test_options_say_what_they_change():
+    import adsc_control as ac
+    d = ac.default_design(3)
+    assert stability_conditions(d, 1e-4).notes == ()
+    held = stability_conditions(d.replace(adaptation='held'), 1e-4)
+    assert '(55)' not in [c.equation for c in held.conditions]
+    assert any('not covered' in n for n in held.notes)
+    blf = stability_conditions(d.replace(output_bound=0.5), 1e-4)
+    assert [c.lhs for c in blf.conditions] == [
+        c.lhs for c in stability_conditions(d, 1e-4).conditions]
+    assert 'k_b' in str(blf)
+    nuss = stability_conditions(d.replace(direction='unknown'), 1e-4)
+    assert '(55)' not in [c.equation for c in nuss.conditions]
+    assert any('Nussbaum' in n for n in nuss.notes)

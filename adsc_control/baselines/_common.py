@@ -1,17 +1,16 @@
 """What the baselines share: signal names, checks and the DSC law.
 
-The DSC law here is the paper's (15), (29), (40), restated so that the
-variants (projection, saturation-aware, no compensation) can change one
-ingredient each without touching `adsc_control.controller`.
+The DSC law is `adsc_control.controller.dsc_law`, imported, never
+restated: the variants (projection, saturation-aware, no compensation)
+are options of the design that `adsc_control.adsc_controller` builds.
 """
-
-import math
 
 from .._validate import finite_float, integer, positive_float
 from ..blocks import (aux_name, compensator_name, fhat_name,
                       filtered_name, filtered_rate_name, param_name,
                       reference_derivative_name, surface_name, virtual_name,
                       x_name)
+from ..controller import dsc_law
 from ..design import ADSCDesign
 
 __all__ = ['reference_derivative_name', 'filtered_rate_name',
@@ -115,51 +114,6 @@ def fhat_positions(design, offset):
     for k, i in enumerate(design.approximated_steps):
         at[i - 1] = offset + k
     return tuple(at)
-
-
-def dsc_law(x, yd, dyd, yf, fh, gains, lam=None):
-    """The paper's surfaces, virtual laws and α_n (15), (29), (40).
-
-    Parameters
-    ----------
-    x, yf, fh : sequences of float
-        x_1..x_n, y_2d..y_nd and f̂_1..f̂_n (0 where not approximated).
-    yd, dyd : float
-        y_d and dy_d/dt.
-    gains : tuple
-        From `read_gains`.
-    lam : sequence of float, optional
-        λ_1..λ_n of the auxiliary system: the robust tanh terms then act
-        on Z_i = S_i - λ_i instead of S_i (saturation-aware variant).
-
-    Returns
-    -------
-    (S, Z, psi, alpha)
-        Surfaces S_1..S_n, compensated surfaces Z_i (= S_i without
-        `lam`), ψ_2d..ψ_nd and α_n.
-    """
-    c, eps, tau, mu, vt = gains[:5]
-    n = len(x)
-    tanh = math.tanh
-    S = [x[0] - yd]
-    Z = [S[0] - (lam[0] if lam is not None else 0.0)]
-    dyref = dyd
-    psi = []
-    for i in range(1, n):
-        Si, Zi = S[-1], Z[-1]
-        p = -fh[i - 1] - eps[i - 1] * tanh(eps[i - 1] * Zi / vt) \
-            - c[i - 1] * Si + dyref
-        if i > 1:
-            p -= S[-2]
-        psi.append(p)
-        dyref = (p - yf[i - 1]) / tau[i - 1]
-        S.append(x[i] - yf[i - 1])
-        Z.append(S[-1] - (lam[i] if lam is not None else 0.0))
-    Sn, Zn = S[-1], Z[-1]
-    alpha = fh[n - 1] + mu * tanh(mu * Zn / vt) + c[n - 1] * Sn - dyref
-    if n > 1:
-        alpha += S[-2]
-    return S, Z, psi, alpha
 
 
 def split_inputs(u, n, fhat_at, rates=False):

@@ -28,18 +28,16 @@ import math
 
 import sympy as sp
 
-from .._validate import positive_float, sequence
+from .._validate import finite_float, positive_float, sequence
 from ..blocks import theta_name, x_name
-from ..closed_loop import adsc_closed_loop, state_vector
+from ..closed_loop import adsc_approximators, adsc_closed_loop, state_vector
+from ..controller import adsc_controller
 from ..design import ADSCDesign, default_design
 from ._common import require_design
 from .backstepping import (BacksteppingLaw, backstepping_controller,
                            backstepping_law, reference_derivatives)
 from .command_filtered import command_filtered_controller, command_filters
-from .no_compensation import no_compensation_controller
-from .projection import (ProjectionOptions, projection_approximators,
-                         projection_controller, projection_options)
-from .saturation import saturation_aware_controller
+from .projection import ProjectionOptions, projection_options
 
 __all__ = ['Contender', 'paper_contender', 'backstepping_contender',
            'command_filtered_contender', 'no_compensation_contender',
@@ -239,7 +237,9 @@ def command_filtered_contender(design, omega=DEFAULT_OMEGA, zeta=0.9,
 def no_compensation_contender(design, delta=None, name=None):
     """The paper's law with δ̂ held (default at δ̂(0)), a `Contender`."""
     design = require_design(design)
-    ctrl = no_compensation_controller(design, delta)
+    ctrl = adsc_controller(design.replace(
+        adaptation='held', delta0=design.delta0 if delta is None
+        else finite_float('delta', delta)))
     init = _estimates(design)
     init.pop('delta_hat')
     return Contender(_name(name, f"no compensation (δ̂ ≡ "
@@ -262,9 +262,13 @@ def projection_contender(design, options=None, name=None, **kwargs):
     if not isinstance(options, ProjectionOptions):
         raise TypeError(f"options must be ProjectionOptions; got "
                         f"{options!r}")
+    projected = design.replace(
+        delta_bounds=((options.delta_min, options.delta_max)
+                      if options.projects_delta else None),
+        theta_max=options.theta_max, proj_eps=options.eps)
     return Contender(_name(name, 'projection'), design,
-                     projection_controller(design, options),
-                     approximators=projection_approximators(design, options),
+                     adsc_controller(projected),
+                     approximators=adsc_approximators(projected),
                      initial=_estimates(design))
 
 
@@ -273,8 +277,8 @@ def saturation_aware_contender(design, lower, upper, t_limits=0.0,
     """The saturation-aware variant, a `Contender`."""
     design = require_design(design)
     return Contender(_name(name, 'saturation-aware'), design,
-                     saturation_aware_controller(design, lower, upper,
-                                                 t_limits),
+                     adsc_controller(design.replace(
+                         u_limits=(lower, upper), t_limits=t_limits)),
                      initial=_estimates(design))
 
 

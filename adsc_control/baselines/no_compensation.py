@@ -10,8 +10,11 @@ By default δ̂ is held at the design's initial value δ̂(0), as the
 comparison asks. In Case 1 that is 0.01: a hundredth of the healthy
 actuator's δ = 1/ρ = 1, so the held law is weak even before the fault;
 ``delta=1.0`` holds the healthy value instead, the fairer "no
-compensation" baseline. It runs on engine='numba' too (the kernel of
-`_variants`).
+compensation" baseline. It is the design option ``adsc_design(...,
+adaptation='held')`` now (δ̂ ≡ ``delta0``; see
+``docs/method_family.md``); `no_compensation_controller` is a
+deprecated alias for one release. It runs on engine='numba' too (the
+kernel of `adsc_control.controller`).
 
 Measured on Case 1 (max|e| on [10, 20] s, the paper's law against δ̂
 held at 1, converged: rtol 1e-6, atol 1e-9): the paper's fault 0.037
@@ -24,14 +27,19 @@ without a fault.
 """
 
 from .._validate import finite_float
+from ..controller import adsc_controller
 from ._common import require_design
-from ._variants import variant_controller
+from ._variants import deprecated
 
 __all__ = ['no_compensation_controller']
 
 
 def no_compensation_controller(design, delta=None, **kwargs):
-    """The paper's law with δ̂ held at a constant (no δ̂ law (43)).
+    """Deprecated: ``adsc_controller(design.replace(adaptation='held'))``.
+
+    The paper's law with δ̂ held at a constant (no δ̂ law (43)): the
+    controller of the design with ``adaptation='held'`` and
+    ``delta0=delta``.
 
     ==========  ==============================================  =========
     signal      names                                           meaning
@@ -64,7 +72,10 @@ def no_compensation_controller(design, delta=None, **kwargs):
     >>> ctrl.nstates, ctrl.params['delta0']
     (0, 1.0)
     """
+    deprecated("no_compensation_controller(design, delta)",
+               "adsc_controller(design.replace(adaptation='held', "
+               "delta0=delta))")
     design = require_design(design)
     delta = design.delta0 if delta is None else finite_float("delta", delta)
-    return variant_controller(design, delta='held',
-                              params={'delta0': delta}, **kwargs)
+    return adsc_controller(design.replace(adaptation='held', delta0=delta),
+                           **kwargs)

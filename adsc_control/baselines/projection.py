@@ -42,9 +42,14 @@ loop that the 5 ms lag of the rate limiter destabilizes (with rate 1e6
 and the same lag the paper's law diverges too, at 8.0 s; with rate 1e6
 and a 2 ms lag it tracks).
 
-Both blocks have numba kernels: the controller's is `_variants`', the
-projected approximator's reuses the fuzzy basis kernel of
-`adsc_control.fuzzy` and adds the projection.
+Both are options of the design now (``adsc_design(...,
+delta_bounds=(lo, hi), theta_max=r)``, see ``docs/method_family.md``),
+which `adsc_controller` and `adsc_closed_loop` read;
+`projection_controller` and `projection_approximators` are deprecated
+aliases for one release. Both blocks have numba kernels: the
+controller's is `adsc_control.controller`'s, the projected
+approximator's reuses the fuzzy basis kernel of `adsc_control.fuzzy` and
+adds the projection.
 """
 
 import dataclasses
@@ -59,8 +64,10 @@ from ..blocks import (Block, Kernel, fhat_name, param_name, surface_name,
                       theta_name, x_name)
 from ..fuzzy import (FuzzyBasis, _approx_kernel_output, _approx_pack,
                      _approx_scratch, fuzzy_approximator)
+from ..closed_loop import adsc_approximators
+from ..controller import adsc_controller, project_interval
 from ._common import require_design
-from ._variants import project_interval, variant_controller
+from ._variants import deprecated
 
 __all__ = ['ProjectionOptions', 'projection_options', 'project_interval',
            'project_ball', 'projected_approximator', 'projection_controller',
@@ -113,11 +120,10 @@ def _xi(basis, nx, u):
 
 def _papprox_update(t, theta, u, params, *, basis, nx, keys):
     """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
-    Phi, eta, theta0, radius = keys
+    Phi, eta, theta0, radius, eps = keys
     xi = _xi(basis, nx, u)
     y = xi * u[nx] - params[eta] * (theta - params[theta0])
-    return project_ball(theta, y, params[radius], params['proj_eps'],
-                        params[Phi])
+    return project_ball(theta, y, params[radius], params[eps], params[Phi])
 
 
 def _papprox_output(t, theta, u, params, *, basis, nx, keys):
@@ -203,7 +209,7 @@ def _apply(gain, matrix, v, out):
 
 def _papprox_pack(params, *, grid, nx, keys):
     head = _approx_pack(params, grid=grid, nx=nx, keys=keys[:3])
-    return np.concatenate((head, [params[keys[3]], params['proj_eps']]))
+    return np.concatenate((head, [params[keys[3]], params[keys[4]]]))
 
 
 def _papprox_scratch(params, *, nx, m, size, keys):
@@ -212,16 +218,16 @@ def _papprox_scratch(params, *, nx, m, size, keys):
 
 
 def _papprox_validate(params, *, keys, size):
-    Phi, eta, theta0, radius = keys
+    Phi, eta, theta0, radius, eps = keys
     spd_gain(Phi, params[Phi], size)
     positive_float(eta, params[eta])
     vector(theta0, params[theta0], size)
     positive_float(radius, params[radius])
-    positive_float('proj_eps', params['proj_eps'])
+    positive_float(eps, params[eps])
 
 
 def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
-                           step=None, **kwargs):
+                           step=None, eps_key='proj_eps', **kwargs):
     """Fuzzy approximator with θ̂_i projected onto |θ̂_i| <= θ_max.
 
     The law of `fuzzy_approximator` through `project_ball`; the same
@@ -242,6 +248,9 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
         Width ε > 0 of the boundary layer (default 0.1).
     step : int, optional
         Step index i (default `basis.n_inputs`).
+    eps_key : str, optional
+        The key of ε in ``params`` (default ``'proj_eps'``; the blocks
+        `adsc_control.adsc_approximators` builds use ``theta{i}_eps``).
 
     Returns
     -------
@@ -275,8 +284,10 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
         raise ValueError(f"theta_max must exceed |theta0| = {norm:.6g} "
                          f"(the estimate starts inside the ball); got "
                          f"{theta_max!r}")
+    if not isinstance(eps_key, str) or not eps_key:
+        raise TypeError(f"eps_key must be a non-empty str; got {eps_key!r}")
     keys = (param_name('Phi', i), param_name('eta', i),
-            param_name('theta0', i), f'theta{i}_max')
+            param_name('theta0', i), f'theta{i}_max', eps_key)
     static = dict(basis=basis, nx=nx, keys=keys)
     xs = [x_name(j) for j in range(1, nx + 1)]
     kwargs.setdefault('name', f'approx{i}')
@@ -284,7 +295,7 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
     kwargs.setdefault('outputs', [fhat_name(i)])
     kwargs.setdefault('states', [theta_name(i, k) for k in range(size)])
     kwargs['params'] = {keys[0]: Phi, keys[1]: eta, keys[2]: theta0,
-                        keys[3]: theta_max, 'proj_eps': eps,
+                        keys[3]: theta_max, eps_key: eps,
                         **kwargs.get('params', {})}
     shape = dict(grid=basis._grid, nx=nx, keys=keys)
     kernel = Kernel(_papprox_kernel_output, _papprox_kernel_update,
@@ -415,42 +426,41 @@ def _require_options(options):
 
 
 def projection_controller(design, options, **kwargs):
-    """The paper's law with δ̂ projected onto [δ_min, δ_max].
+    """Deprecated: ``adsc_controller(design.replace(delta_bounds=...))``.
 
-    The signals are those of `adsc_controller`; the parameters add
-    ``delta_min``, ``delta_max`` and ``proj_eps``. Without δ bounds in
-    `options` this is the paper's law (43).
+    The paper's law with δ̂ projected onto [δ_min, δ_max]: the controller
+    of the design with ``delta_bounds=(delta_min, delta_max)`` and
+    ``proj_eps=options.eps`` (its parameters are ``delta_min``,
+    ``delta_max`` and ``delta_eps``). Without δ bounds in `options` this
+    is the paper's law (43).
 
     Returns
     -------
     Block
         With a numba kernel.
     """
+    deprecated("projection_controller(design, options)",
+               "adsc_controller(design.replace(delta_bounds=(lo, hi)))")
     design = require_design(design)
     options = _require_options(options)
     if options.projects_delta:
-        return variant_controller(
-            design, delta='projected',
-            params=dict(delta_min=options.delta_min,
-                        delta_max=options.delta_max, proj_eps=options.eps),
-            **kwargs)
-    return variant_controller(design, **kwargs)
+        design = design.replace(
+            delta_bounds=(options.delta_min, options.delta_max),
+            proj_eps=options.eps)
+    return adsc_controller(design, **kwargs)
 
 
 def projection_approximators(design, options):
-    """The approximators of a design, θ̂_i projected where asked.
+    """Deprecated: ``adsc_approximators(design.replace(theta_max=...))``.
 
-    Steps with a radius in `options` get a `projected_approximator`, the
-    others the paper's `fuzzy_approximator`.
+    The approximators of a design, θ̂_i projected where `options` gives
+    a radius (`projected_approximator`, parameters ``theta{i}_max`` and
+    ``theta{i}_eps``), the paper's `fuzzy_approximator` elsewhere.
     """
+    deprecated("projection_approximators(design, options)",
+               "adsc_approximators(design.replace(theta_max=...)), which "
+               "adsc_closed_loop builds from the design")
     design = require_design(design)
     options = _require_options(options)
-    blocks = []
-    for i in design.approximated_steps:
-        args = (design.basis(i), design.Phi[i - 1], design.eta[i - 1],
-                design.theta0[i - 1])
-        r = options.theta_max[i - 1]
-        blocks.append(fuzzy_approximator(*args) if r is None else
-                      projected_approximator(*args, theta_max=r,
-                                             eps=options.eps))
-    return blocks
+    return adsc_approximators(design.replace(theta_max=options.theta_max,
+                                             proj_eps=options.eps))

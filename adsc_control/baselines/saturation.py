@@ -28,8 +28,11 @@ saturation by M. Polycarpou, J. Farrell and M. Sharma, "On-line
 approximation control of uncertain nonlinear systems: issues with
 control input saturation", Proc. American Control Conference 2003,
 pp. 543-548. Limits the plant needs beyond [u_min, u_max] to follow y_d
-cannot be met by any law. It runs on engine='numba' too (the kernel of
-`_variants`).
+cannot be met by any law. It is the design option ``adsc_design(...,
+u_limits=(lower, upper), t_limits=...)`` now (see
+``docs/method_family.md``); `saturation_aware_controller` is a
+deprecated alias for one release. It runs on engine='numba' too (the
+kernel of `adsc_control.controller`).
 
 Measured on Case 1 (`faults.saturation` from t1 = 5 s, the variant told
 the limits from then on, ``t_limits=5``; max|e| on [5, 20] s; converged:
@@ -53,15 +56,20 @@ error S_1 = Z_1 + λ_1 grows until the plant's quadratic terms escape.
 """
 
 from .._validate import nonnegative_float
+from ..controller import adsc_controller
 from ._common import check_interval, require_design
-from ._variants import variant_controller
+from ._variants import deprecated
 
 __all__ = ['saturation_aware_controller']
 
 
 def saturation_aware_controller(design, lower, upper, t_limits=0.0,
                                 **kwargs):
-    """The paper's law with anti-windup for known actuator limits.
+    """Deprecated: ``adsc_controller(design.replace(u_limits=...))``.
+
+    The paper's law with anti-windup for known actuator limits: the
+    controller of the design with ``u_limits=(lower, upper)`` and
+    `t_limits`.
 
     ==========  ==============================================  =========
     signal      names                                           meaning
@@ -104,10 +112,11 @@ def saturation_aware_controller(design, lower, upper, t_limits=0.0,
     >>> ctrl.state_labels
     ['lambda1', 'lambda2', 'delta_hat']
     """
+    deprecated("saturation_aware_controller(design, lower, upper, "
+               "t_limits)", "adsc_controller(design.replace(u_limits="
+               "(lower, upper), t_limits=t_limits))")
     design = require_design(design)
     lower, upper = check_interval("lower", lower, "upper", upper)
     t_limits = nonnegative_float("t_limits", t_limits)
-    return variant_controller(design, saturation=True,
-                              params=dict(u_min=lower, u_max=upper,
-                                          t_limits=t_limits),
-                              **kwargs)
+    return adsc_controller(design.replace(u_limits=(lower, upper),
+                                          t_limits=t_limits), **kwargs)

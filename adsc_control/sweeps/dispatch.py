@@ -13,6 +13,7 @@ failed row saying so, every other gets its row.
 import collections
 import concurrent.futures as cf
 import os
+import time
 
 from .isolate import Isolator, worker_died
 from .worker import run_chunk, warm
@@ -88,40 +89,38 @@ def _blocks_of(blocks, structures):
             if s is not None and s[0] == 'block'}
 
 
-def _bar(total, progress):
+def _bar(total, progress, desc='sweep', unit='scenario', leave=True):
     if not progress:
         return _NoBar()
     from tqdm.auto import tqdm
-    return tqdm(total=total, unit='scenario', desc='sweep', smoothing=0.05)
+    return tqdm(total=total, unit=unit, desc=desc, smoothing=0.05,
+                leave=leave)
 
 
 class _NoBar:
     def update(self, count):
         pass
 
-    def set_description(self, text):
-        pass
-
-    def reset(self, total):
-        pass
-
     def close(self):
         pass
 
 
-def _warm(pool, token, payload, blocks, jobs, options, bar, warmed=()):
+def _warm(pool, token, payload, blocks, jobs, options, progress,
+          warmed=()):
     """One task per loop structure: each program compiled by one worker.
 
     The others load it from numba's disk cache. A worker that dies here
     only costs the warm-up: the pool is rebuilt and the chunks go on.
     Structures in `warmed` (loaded by the driver before it forked the
-    workers) are skipped.
+    workers) are skipped. A bar of its own counts the structures
+    compiled and is erased when done.
     """
     structures = [s for s in dict.fromkeys(job[1] for job in jobs)
                   if s not in warmed]
     if not structures:
         return
-    bar.set_description('sweep (compiling)')
+    bar = _bar(len(structures), progress, desc='sweep: compiling',
+               unit='loop', leave=False)
     pending = {}
     for s in structures:
         future, generation = pool.submit(warm, token, payload,
@@ -137,33 +136,41 @@ def _warm(pool, token, payload, blocks, jobs, options, bar, warmed=()):
                 if not worker_died(exc):
                     raise
                 pool.rebuild(generation)
+            bar.update(1)
     finally:
+        bar.close()
         for future in pending:
             future.cancel()
-    bar.set_description('sweep')
-    bar.reset(len(jobs))            # the rate and ETA of the runs only
 
 
 def run(executor, target, token, payload, blocks, jobs, options, size,
-        progress, warmed=()):
+        progress, warmed=(), timing=None):
     """Run `jobs` in chunks of `size` on `executor`; results by index.
 
     `token` names what the workers may keep (`worker.run_chunk`);
     `warmed` are structures the workers need not warm (they inherit
-    them). Returns a list of ``(row, traces)``, one per job, in order.
+    them). Returns a list of ``(row, traces)``, one per job, in order;
+    `timing`, a dict, receives ``compile_s`` and ``run_s``: the seconds
+    of the warm-up and of the runs, each as its bar shows them.
     """
     chunks = collections.deque(jobs[i:i + size]
                                for i in range(0, len(jobs), size))
     pool = _Pool(executor)
     window = 2 * workers(executor) + 1
     results = [None] * len(jobs)
-    bar = _bar(len(jobs), progress)
+    timing = {} if timing is None else timing
+    bar = _NoBar()
     isolator = None
     pending = {}                    # future -> (chunk, generation or None)
     in_pool = 0                     # of them, chunks on the pool
     try:
+        start = time.perf_counter()
         if options['engine'] == 'numba':
-            _warm(pool, token, payload, blocks, jobs, options, bar, warmed)
+            _warm(pool, token, payload, blocks, jobs, options, progress,
+                  warmed)
+        timing['compile_s'] = time.perf_counter() - start
+        start = time.perf_counter()
+        bar = _bar(len(jobs), progress)     # the rate and ETA of the runs
         while pending or chunks:
             while chunks and in_pool < window:
                 chunk = chunks.popleft()
@@ -199,6 +206,7 @@ def run(executor, target, token, payload, blocks, jobs, options, size,
         raise
     finally:
         bar.close()
+        timing['run_s'] = time.perf_counter() - start
         if isolator is not None:
             isolator.close()
         pool.close()

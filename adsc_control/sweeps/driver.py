@@ -354,13 +354,15 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
             # library's loops once, here, rather than once per worker
             warmed = preload(token, target, list(dict.fromkeys(
                 job[1] for job in jobs)), options)
+        timing = {}
         results = run(pool, target, token, payload, sent, jobs, options,
-                      size, progress, warmed)
+                      size, progress, warmed, timing)
     finally:
         if owned:
             pool.shutdown(wait=True, cancel_futures=True)
     from .tables import dataset, table
     frame = table(columns, results, target)
+    frame.attrs['timing'] = timing
     if options['keep']:
         return frame, dataset(results, options['keep'], frame,
                               _longest_grid(target, jobs))
