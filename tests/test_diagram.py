@@ -244,3 +244,38 @@ def test_unconnected_input_drawn_open():
                                    outlist=['b.s'], name='half')
     d = block_diagram(sys)
     assert (None, 'a', 'q (open)') in d.arrows
+
+
+def test_highlight_marks_the_named_boxes(case1):
+    d = block_diagram(case1.closed_loop, highlight='plant')
+    svg = d.to_svg()
+    assert 'id="highlight:plant"' in svg
+    assert svg.count('highlight:') == 1
+    lit = {b['name'] for b in d.blocks if b['highlight']}
+    assert lit == {'plant'}
+    frames = [p for p in d.figure.axes[0].patches
+              if p.get_gid() == 'highlight:plant']
+    assert len(frames) == 1 and frames[0].get_linewidth() > 2
+    both = block_diagram(case1.closed_loop, highlight=['fault', 'approx1'])
+    assert {b['name'] for b in both.blocks if b['highlight']} == \
+        {'fault', 'approx1'}
+    assert 'highlight:' not in block_diagram(case1.closed_loop).to_svg()
+
+
+def test_highlight_nested_block_by_path():
+    chain = faults.fault_chain(faults.saturation(-1, 1, t1=0),
+                               faults.bias(0.5, t1=0))
+    d = block_diagram(chain, highlight='bias')
+    assert [b['name'] for b in d.blocks if b['highlight']] == ['bias']
+
+
+@pytest.mark.parametrize('bad, error', [
+    (3, TypeError), (['plant', 3], TypeError), ({'plant': 1}, TypeError),
+    ('nope', ValueError), (['plant', 'nope'], ValueError)])
+def test_highlight_refuses_bad_names(case1, bad, error):
+    with pytest.raises(error) as info:
+        block_diagram(case1.closed_loop, highlight=bad)
+    message = str(info.value)
+    assert message.startswith('highlight ')
+    if error is ValueError:
+        assert "'nope'" in message

@@ -633,3 +633,75 @@ def test_a_redraw_reports_its_parts(ex):
     assert set(ex.timings) == {'simulate', 'draw', 'total', 'figures',
                                'plot', 'render', 'status'}
     assert all(value >= 0 for value in ex.timings.values())
+
+
+# -- the loop's diagram and the front of tune ---------------------------------
+
+def svg_names(svg):
+    """The text of every <text> element of an SVG."""
+    import xml.etree.ElementTree as ET
+    root = ET.fromstring(svg)
+    return {''.join(t.itertext()).strip()
+            for t in root.iter('{http://www.w3.org/2000/svg}text')}
+
+
+def test_the_diagram_shows_the_blocks_of_the_current_loop(ex):
+    assert isinstance(ex.diagram, ipywidgets.HTML)
+    assert ex.diagram in ex.app.children[1].children[2].children
+    names = svg_names(ex.diagram.value)
+    assert {s.name for s in ex.loop.syslist} <= names
+    assert 'fault:fault' in ex.diagram.value
+    ex.set(fault='bias')
+    svg = ex.diagram.value
+    assert {s.name for s in ex.loop.syslist} <= svg_names(svg)
+    assert 'fault:' in svg and svg != ac.block_diagram(
+        ac.paper_case(1).closed_loop).to_svg()
+    assert ex.front_point is None and ex.front_figure is None
+
+
+def fake_front(window=(10.0, 20.0)):
+    """A small table shaped like tune's: three trials, two on the front."""
+    pd = pytest.importorskip('pandas')
+    table = pd.DataFrame({'max_abs_e': [0.02, 0.05, 0.08],
+                          'control_energy': [900.0, 300.0, 600.0],
+                          'pareto': [True, True, False]})
+    table.attrs['window'] = window
+    return table
+
+
+def test_the_front_marks_the_current_run():
+    ex = explore(1, engine=ENGINE, front=fake_front()).explorer
+    resp = ex.response
+    m = case_metrics(resp, windows=[(10.0, 20.0)])
+    point = (m['control_energy'], m['windows'][0]['max_abs_e'])
+    np.testing.assert_allclose(ex.front_point, point, rtol=1e-12)
+    # the energy is that of the explorer's own figures of merit
+    assert ex.front_point[0] == pytest.approx(ex.metrics['control_energy'])
+    ax, = ex.front_figure.axes
+    mark, = [a for a in ax.lines if a.get_gid() == 'current run']
+    np.testing.assert_allclose(
+        [mark.get_xdata()[0], mark.get_ydata()[0]], point, rtol=1e-12)
+    assert ex.front_image.value[:8] == b'\x89PNG\r\n\x1a\n'
+    ex.set(horizon=5.0)             # stops before the window: no point
+    assert ex.front_point is None and len(mark.get_xdata()) == 0
+    ex.set(horizon=20.0, c1=4.0)
+    assert ex.front_point is not None and ex.front_point != point
+    np.testing.assert_allclose(
+        [mark.get_xdata()[0], mark.get_ydata()[0]], ex.front_point)
+
+
+@pytest.mark.parametrize('make, error, piece', [
+    (lambda: [1, 2], TypeError, 'pandas DataFrame'),
+    (lambda: fake_front().drop(columns='pareto'), ValueError, "'pareto'"),
+    (lambda: fake_front().assign(pareto=[1, 0, 1]), ValueError, 'bool'),
+    (lambda: fake_front(window=None), ValueError, "attrs['window']"),
+    (lambda: fake_front(window=(20.0, 10.0)), ValueError, "attrs['window']"),
+])
+def test_a_bad_front_is_refused_before_any_widget(make, error, piece,
+                                                  monkeypatch):
+    front = make()
+    monkeypatch.setattr(explorer_module, '_Controls', None)  # not reached
+    with pytest.raises(error) as info:
+        explore(1, engine=ENGINE, front=front)
+    message = str(info.value)
+    assert message.startswith('front') and piece in message

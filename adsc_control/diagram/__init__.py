@@ -38,6 +38,7 @@ _EDGE = '#2c3e50'
 _EDGE_FAULT = '#b03a2e'
 _ARROW = '#34495e'
 _LABEL = '#1f4e79'
+_HIGHLIGHT = '#d35400'
 _FORMATS = {'.svg': 'svg', '.png': 'png', '.pdf': 'pdf'}
 
 
@@ -60,7 +61,8 @@ class BlockDiagram:
         The drawing (sized in points: one unit of its axes is 1 pt).
     blocks : list of dict
         Each box: ``name``, ``equation`` (the paper's numbers, or ''),
-        ``fault`` (True for a fault block).
+        ``fault`` (True for a fault block), ``highlight`` (True for a
+        block named in `highlight`).
     arrows : list of tuple
         ``(source, destination, label)`` of each arrow between boxes and
         of each open arrow in (source ``None``) or out (destination
@@ -114,6 +116,27 @@ class BlockDiagram:
         return path
 
 
+def _highlights(highlight, nodes):
+    """The keys of the boxes named in `highlight` (by name or path)."""
+    if highlight is None:
+        return set()
+    names = [highlight] if isinstance(highlight, str) else highlight
+    if not isinstance(names, (list, tuple, set, frozenset)) or not all(
+            isinstance(n, str) for n in names):
+        raise TypeError(f"highlight must be a block name or a list of block "
+                        f"names; got {highlight!r}")
+    boxes = [n for n in nodes if n.kind == 'block']
+    keys = set()
+    for name in names:
+        hit = {n.key for n in boxes if name in (n.key, n.label)}
+        if not hit:
+            known = ', '.join(sorted({n.label for n in boxes}))
+            raise ValueError(f"highlight names no block of the diagram: "
+                             f"{name!r} (the blocks: {known})")
+        keys |= hit
+    return keys
+
+
 def _check(sys, detail, faults, equations):
     if not isinstance(sys, control.InputOutputSystem):
         raise TypeError(f"sys must be a control.InputOutputSystem (an "
@@ -133,7 +156,7 @@ def _check(sys, detail, faults, equations):
 
 
 def block_diagram(sys, detail='blocks', *, faults=(), equations=None,
-                  fontsize=9.0):
+                  highlight=None, fontsize=9.0):
     """Draw an interconnection as a textbook block diagram.
 
     Each block is a box with its name and, for the blocks of this
@@ -162,6 +185,11 @@ def block_diagram(sys, detail='blocks', *, faults=(), equations=None,
     equations : dict, optional
         Text to show under a block's name, by block name, in place of the
         paper's equation numbers (``{'actuator': '(48)'}``).
+    highlight : str or list of str, optional
+        A block name, or a list of them, to draw emphasised: a thick
+        coloured border (SVG id ``highlight:<name>``) and a coloured
+        title. With ``detail='signals'`` a nested block may also be named
+        by its path (``'fault_chain/bias'``).
     fontsize : float, optional
         Size of the labels, in points.
 
@@ -174,9 +202,11 @@ def block_diagram(sys, detail='blocks', *, faults=(), equations=None,
     Raises
     ------
     TypeError
-        If `sys` is not a python-control system.
+        If `sys` is not a python-control system, or
+        `highlight` is not a name or a list of names.
     ValueError
-        If `detail` is not 'blocks' or 'signals'.
+        If `detail` is not 'blocks' or 'signals', or `highlight` names a
+        block the diagram does not draw.
 
     Examples
     --------
@@ -195,6 +225,7 @@ def block_diagram(sys, detail='blocks', *, faults=(), equations=None,
     """
     _check(sys, detail, faults, equations)
     nodes, edges = read(sys, detail, faults, equations)
+    marked = _highlights(highlight, nodes)
     style = Style(fontsize=fontsize, port_gap=max(17.0, 1.9 * fontsize),
                   channel=max(15.0, 1.7 * fontsize))
     fs = fontsize
@@ -246,16 +277,23 @@ def block_diagram(sys, detail='blocks', *, faults=(), equations=None,
             linewidth=1.6 if node.fault else 1.0,
             linestyle='--' if node.nested else '-',
             gid=('fault:' if node.fault else 'block:') + node.key))
+        lit = node.key in marked
+        if lit:
+            ax.add_patch(Rectangle(
+                (x0, y0), x1 - x0, y1 - y0, facecolor='none',
+                edgecolor=_HIGHLIGHT, linewidth=3.0, zorder=3,
+                gid='highlight:' + node.key))
         text = lines(node)
         total = sum(1.35 * s for _, s, _ in text)
         ty = (y0 + y1) / 2 - total / 2
         for t, s, bold in text:
             ax.text((x0 + x1) / 2, ty + 0.675 * s, t, fontsize=s,
-                    ha='center', va='center', color=_EDGE,
+                    ha='center', va='center',
+                    color=_HIGHLIGHT if lit and bold else _EDGE,
                     fontweight='bold' if bold else 'normal')
             ty += 1.35 * s
         blocks.append(dict(name=node.label, equation=node.equation,
-                           fault=node.fault))
+                           fault=node.fault, highlight=lit))
     if any(b['fault'] for b in blocks):
         lx = place.width - style.margin
         ax.text(lx, style.margin * 0.5, 'fault', fontsize=fs - 1,

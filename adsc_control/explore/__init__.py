@@ -4,7 +4,10 @@
 parameters c_i, τ_i, ϑ, μ, π, Φ_i and η_i, a drop-down of fault blocks
 with sliders for that fault's own parameters, the fault onset t1 and the
 horizon; four plots (y and y_d, the tracking error e, the control u, and
-δ̂ against δ = 1/ρ) and the figures of merit of `adsc_control.metrics`.
+δ̂ against δ = 1/ρ), the figures of merit of `adsc_control.metrics`, the
+block diagram of the current loop and, given the table of
+`adsc_control.tune` (``front=``), its Pareto front with the current
+run's point.
 
 A slider change never rebuilds the diagram: every slider is a
 python-control parameter of the closed loop under the paper's name
@@ -43,8 +46,9 @@ converged run of the current loop and its figures of merit),
 `adsc_control.explore.explorer` (the `Explorer`, which wires the controls,
 the runs, the figure and the status line). Its private parts: the panel
 of controls (``_controls``, ``_sliders``), the figure (``_plots``,
-``_texts``), the status line (``_status``) and when to rerun
-(``_schedule``). Import the names from here or from their module by name
+``_texts``), the status line (``_status``), the loop's diagram and the
+front of `tune` (``_side``) and when to rerun (``_schedule``). Import
+the names from here or from their module by name
 (``from adsc_control.explore.runs import MAX_EVALUATIONS``): the attribute
 ``adsc_control.explore`` is the function `explore`, not this package.
 
@@ -65,7 +69,7 @@ __all__ = ['explore', 'Explorer', 'FAULT_LABELS', 'DEFAULT_FAULTS',
            'available_engine']
 
 
-def explore(case=1, *, engine='auto', step=0.02, params=None):
+def explore(case=1, *, engine='auto', step=0.02, params=None, front=None):
     """An ipywidgets app to explore a case of Section 5.
 
     Sliders set the design parameters c_i, τ_i, ϑ, μ, π, Φ_i, η_i (the
@@ -89,6 +93,11 @@ def explore(case=1, *, engine='auto', step=0.02, params=None):
     params : dict, optional
         Starting values by the paper's names, e.g. ``{'tau3': 0.04}``
         (see `Explorer`).
+    front : pandas.DataFrame, optional
+        The table of `adsc_control.tune` for the case: its trials and
+        Pareto front (Note 7) are drawn under the plots with the current
+        run's point, max|e| on ``front.attrs['window']`` against ∫u² dt
+        (see `Explorer`).
 
     Returns
     -------
@@ -99,7 +108,11 @@ def explore(case=1, *, engine='auto', step=0.02, params=None):
     ------
     ValueError
         If `params` has a key that no block of the case's loop reads,
-        naming the closest keys (`adsc_control.check_param_keys`).
+        naming the closest keys (`adsc_control.check_param_keys`), or
+        `front` lacks a column or the ``attrs['window']`` of a `tune`
+        table.
+    TypeError
+        If `front` is not a pandas DataFrame.
 
     Examples
     --------
@@ -109,4 +122,5 @@ def explore(case=1, *, engine='auto', step=0.02, params=None):
     >>> ex.params()['tau3'], ex.message is None, ex.loop is ex.case.closed_loop
     (0.04, True, True)
     """
-    return Explorer(case, engine=engine, step=step, params=params).app
+    return Explorer(case, engine=engine, step=step, params=params,
+                    front=front).app

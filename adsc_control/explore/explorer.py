@@ -16,6 +16,7 @@ from ..figures import UNITS
 from ._controls import _Controls
 from ._plots import _Plots
 from ._schedule import _Schedule
+from ._side import _check_front, _Side
 from ._status import _escape, _status_html
 from .options import FAULT_LABELS
 from .runs import _fault_loop, _Runner, _start_params, available_engine
@@ -44,6 +45,11 @@ class Explorer:
         it, and *reset* comes back to it); a key without one (``eps1``,
         an array ``theta1_0``) is passed to every run of a loop that
         reads it. Fault constants apply to the case's own fault.
+    front : pandas.DataFrame, optional
+        The table of `adsc_control.tune` for this case: its trials and
+        Pareto front (Note 7) are drawn beside the loop's diagram, with
+        the current run's point (max|e| on ``front.attrs['window']``
+        against ∫u² dt, as `tune` measures them).
 
     Raises
     ------
@@ -51,8 +57,11 @@ class Explorer:
         If `params` has a key that no block of the case's loop reads
         (the message names the closest keys and
         `adsc_control.PARAMETERS`; see `adsc_control.check_param_keys`),
-        or a value that is not a finite number; raised before any widget
-        is built.
+        or a value that is not a finite number; or if `front` lacks a
+        column of a `tune` table or its ``attrs['window']``; raised
+        before any widget is built.
+    TypeError
+        If `front` is not a pandas DataFrame.
 
     Attributes
     ----------
@@ -89,10 +98,21 @@ class Explorer:
         The engine of the last run ('numba' or 'python').
     figure : matplotlib.figure.Figure
         The plots, redrawn in place.
+    diagram : ipywidgets.HTML
+        The block diagram of `loop` (`adsc_control.block_diagram`, SVG),
+        redrawn when the fault block changes.
+    front_point : tuple or None
+        With `front`: ``(control_energy, max_abs_e)`` of the last run,
+        the point marked on the front (None: no run, or a run that
+        stopped before the window ends, or no `front`).
+    front_figure : matplotlib.figure.Figure or None
+        With `front`: the front and the point (its artist has gid
+        'current run'), shown in ``front_image``.
     timings : dict
         Seconds of the last redraw: ``simulate``, ``draw``, ``total``;
         and the parts of ``draw``: ``figures`` (the figures of merit),
-        ``plot`` (the lines and limits), ``render`` (the PNG) and
+        ``plot`` (the lines and limits), ``render`` (the PNG, the
+        diagram and the front) and
         ``status`` (the status line).
     redraws : int
         Redraws so far.
@@ -108,13 +128,14 @@ class Explorer:
 
 
     def __init__(self, case=1, *, engine='auto', step=0.02, dpi=72,
-                 params=None):
+                 params=None, front=None):
         self.case = case if isinstance(case, PaperCase) else paper_case(case)
         self.n = self.case.design.n
         _check_step(step, self.case.t_final)
         # checked before any widget is built: a misspelt key is an error
         # naming it, not a slider silently left at the paper's value
         self._start = _start_params(self.case.closed_loop, params)
+        window = _check_front(front)
         import ipywidgets as widgets
         self.step, self.dpi = float(step), int(dpi)
         self.units = UNITS.get(self.case.number, UNITS[1])
@@ -133,6 +154,7 @@ class Explorer:
         self.fault_key = self._controls.own_fault
         self._controls.reset_button.on_click(lambda _: self.reset())
         self._plots = _Plots(self.units, self.dpi)
+        self._side = _Side(widgets, front, window, self.dpi)
         self._build_app(widgets)
         self.redraw()
 
@@ -142,7 +164,8 @@ class Explorer:
         self.image = widgets.Image(format='png')
         self.status = widgets.HTML()
         self.app = widgets.HBox(
-            [self._controls.panel, widgets.VBox([self.image, self.status])])
+            [self._controls.panel,
+             widgets.VBox([self.image, self.status, self._side.panel])])
         self.app.explorer = self
 
     # the parts' state under the explorer's names
@@ -155,6 +178,11 @@ class Explorer:
     figure = property(lambda self: self._plots.figure)
     lines = property(lambda self: self._plots.lines)
     _onsets = property(lambda self: self._plots.onsets)
+    diagram = property(lambda self: self._side.diagram)
+    front_image = property(lambda self: self._side.front_image)
+    front_point = property(lambda self: self._side.point)
+    front_figure = property(
+        lambda self: getattr(self._side.plot, 'figure', None))
 
     # -- what the user does, from Python -------------------------------------
 
@@ -257,6 +285,7 @@ class Explorer:
             f'Case {self.case.number}: {self.case.title}; fault: {fault}')
         t2 = time.perf_counter()
         self.image.value = self._plots.png()
+        self._side.show(self.loop, self.response)
         t3 = time.perf_counter()
         self.status.value = self._status_html()
         t4 = time.perf_counter()
