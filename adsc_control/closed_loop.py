@@ -20,8 +20,8 @@ def adsc_approximators(design):
 
     The paper's `fuzzy_approximator`; where the design projects θ̂_i
     (`adsc_design`'s `theta_max`), the same law through the ball
-    projection (`adsc_control.baselines.projected_approximator`, with the
-    parameters ``theta{i}_max`` and ``theta{i}_eps``).
+    projection (``fuzzy_approximator(..., theta_max=r)``, with the
+    parameters ``theta{i}_max`` and ``theta{i}_eps``). Needs no sympy.
 
     Returns
     -------
@@ -38,9 +38,7 @@ def adsc_approximators(design):
         if radius is None:
             blocks.append(fuzzy_approximator(*args))
         else:
-            # the projected block lives with the baselines for now
-            from .baselines.projection import projected_approximator
-            blocks.append(projected_approximator(
+            blocks.append(fuzzy_approximator(
                 *args, theta_max=radius, eps=design.proj_eps,
                 eps_key=f'theta{i}_eps'))
     return blocks

@@ -5,6 +5,13 @@ with the product t-norm, so the normalized basis (4) factorizes into the
 Kronecker product of one normalized membership vector per input. That is
 how it is evaluated here: ``n_inputs * m`` exponentials instead of
 ``m**n_inputs`` products, and no 0/0 far outside the universe.
+
+Beyond the paper, ``fuzzy_approximator(..., theta_max=r)`` projects θ̂_i
+onto the ball |θ̂_i| <= r (`project_ball`, the smooth projection of
+Pomet and Praly 1992 in the form of Lavretsky and Gibson 2011; see
+`adsc_control.baselines.projection` for its properties and what it was
+measured to do). It needs nothing beyond numpy (and numba for its
+kernel).
 """
 
 import math
@@ -17,7 +24,7 @@ from ._validate import positive_float, spd_gain, vector
 from .blocks import (Block, Kernel, fhat_name, param_name, surface_name,
                      theta_name, x_name)
 
-__all__ = ['FuzzyBasis', 'fuzzy_approximator']
+__all__ = ['FuzzyBasis', 'fuzzy_approximator', 'project_ball']
 
 # Largest magnitude of a centre or width: products of such numbers stay
 # finite, so the shifted exponents below never overflow to NaN.
@@ -420,7 +427,9 @@ def _approx_validate(params, *, keys, size):
     vector(theta0_key, params[theta0_key], size)
 
 
-def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
+def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None,
+                       theta_max=None, eps=0.1, eps_key='proj_eps',
+                       **kwargs):
     """Adaptive fuzzy approximator f̂_i = θ̂_iᵀ ξ_i(x̄_i) of step i.
 
     The block holds the rule consequents θ̂_i as its state and adapts
@@ -450,6 +459,22 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
         The vector θ̂_i^0 the leak pulls toward (a scalar fills it).
     step : int, optional
         Step index i used in the signal names (default `basis.n_inputs`).
+    theta_max : float, optional
+        Radius r of a ball about the origin that θ̂_i is projected onto
+        (default None: the paper's law). It must exceed |θ̂_i^0|. The law
+        becomes ``dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i -
+        θ̂_i^0)))`` (`project_ball`), with the parameters
+        ``theta{i}_max`` (r) and `eps_key` (ε) besides the paper's; the
+        operator keeps the state in the ball in exact arithmetic, and the
+        output uses θ̂_i scaled back onto the ball where the solver's
+        error (of the order of its tolerance) carried it outside.
+    eps : float, optional
+        Width ε > 0 of the projection's boundary layer (default 0.1;
+        read only with `theta_max`).
+    eps_key : str, optional
+        The key of ε in ``params`` (default ``'proj_eps'``; the blocks
+        `adsc_control.adsc_approximators` builds use ``theta{i}_eps``;
+        read only with `theta_max`).
     **kwargs
         `name`, `inputs`, `outputs`, `states` and other keywords of
         `control.NonlinearIOSystem`.
@@ -457,6 +482,7 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
     Returns
     -------
     control.NonlinearIOSystem
+        A `Block` with a numba kernel.
 
     Examples
     --------
@@ -467,10 +493,16 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None, **kwargs):
     >>> round(float(approx.output(0, approx.nstates * [0.025], [0.3, 0.0])[0]),
     ...       12)
     0.025
+    >>> proj = fuzzy_approximator(basis, 85, 1e-3, 0.025, theta_max=5.0)
+    >>> sorted(proj.params)
+    ['Phi1', 'eta1', 'proj_eps', 'theta1_0', 'theta1_max']
     """
     if not isinstance(basis, FuzzyBasis):
         raise TypeError(f"basis must be a FuzzyBasis; got {basis!r}")
     i = basis.n_inputs if step is None else _step_index(step, basis.n_inputs)
+    if theta_max is not None:
+        return _projected(basis, i, Phi, eta, theta0, theta_max, eps,
+                          eps_key, kwargs)
     nx, size = basis.n_inputs, basis.size
     keys = (param_name('Phi', i), param_name('eta', i),
             param_name('theta0', i))
@@ -507,3 +539,202 @@ def _step_index(step, n_inputs):
         raise ValueError(f"step must be an integer >= {n_inputs} (the "
                          f"basis inputs); got {step!r}")
     return int(step)
+
+
+# -- the projected law (theta_max) --------------------------------------------
+
+def project_ball(theta, rate, radius, eps, gain):
+    """Projection of dθ/dt = Γ `rate` keeping |θ| <= `radius`.
+
+    With f(θ) = ((1 + ε) |θ|² - r²) / (ε r²)::
+
+        Proj(θ, Γy) = Γy - Γ ∇f ∇fᵀ Γ y f / (∇fᵀ Γ ∇f)   if f > 0, yᵀΓ∇f > 0
+                    = Γy                                   otherwise
+
+    Lipschitz, the identity inside |θ| <= r/sqrt(1 + ε), never outward on
+    |θ| = r, and (θ - θ*)ᵀ Γ⁻¹ (Proj(θ, Γy) - Γy) <= 0 for every θ* of
+    the inner ball.
+
+    Parameters
+    ----------
+    theta, rate : ndarray
+        The estimate θ and the unprojected direction y.
+    radius, eps : float
+        Ball radius r and boundary-layer width ε > 0.
+    gain : float or ndarray
+        Γ: a positive scalar or an SPD matrix.
+
+    Returns
+    -------
+    ndarray
+        Proj(θ, Γ y).
+
+    Examples
+    --------
+    >>> th = np.array([1.0, 0.0])             # on the boundary, r = 1
+    >>> [round(float(v), 12) + 0.0 for v in
+    ...  project_ball(th, np.array([1.0, 1.0]), 1.0, 0.1, 2.0)]
+    [0.0, 2.0]
+    """
+    scalar = np.ndim(gain) == 0
+    gy = gain * rate if scalar else gain @ rate
+    r2 = radius * radius
+    f = ((1.0 + eps) * float(theta @ theta) - r2) / (eps * r2)
+    if f <= 0.0:
+        return gy
+    grad = (2.0 * (1.0 + eps) / (eps * r2)) * theta
+    push = float(grad @ gy)
+    if push <= 0.0:
+        return gy
+    ggrad = gain * grad if scalar else gain @ grad
+    return gy - ggrad * (push * f / float(grad @ ggrad))
+
+
+def _xi(basis, nx, u):
+    return basis(u[:nx])
+
+
+def _papprox_update(t, theta, u, params, *, basis, nx, keys):
+    """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
+    Phi, eta, theta0, radius, eps = keys
+    xi = _xi(basis, nx, u)
+    y = xi * u[nx] - params[eta] * (theta - params[theta0])
+    return project_ball(theta, y, params[radius], params[eps], params[Phi])
+
+
+def _papprox_output(t, theta, u, params, *, basis, nx, keys):
+    """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5), θ̂_i scaled into the ball."""
+    # the projection keeps the state in the ball; scaling the value used
+    # back onto it removes what the solver's error adds
+    norm = float(np.sqrt(theta @ theta))
+    radius = params[keys[3]]
+    value = float(_xi(basis, nx, u) @ theta)
+    return [value * radius / norm if norm > radius else value]
+
+
+# kernel (engine='numba'):
+# p = the fuzzy approximator's (`_approx_pack`), then [r, ε]
+# w = the fuzzy approximator's scratch (ξ_i at w[n_x m:n_x m + M]), then
+#     y, Γy and Γ∇f (M each)
+
+def _papprox_kernel_output(t, theta, u, p, c, w, y):
+    """f̂_i = θ̂_iᵀ ξ_i (5), θ̂_i scaled into the ball (as the Python)."""
+    _approx_kernel_output(t, theta, u, p, c, w, y)
+    radius = p[p.size - 2]
+    s = 0.0
+    for k in range(theta.size):
+        s += theta[k] * theta[k]
+    norm = math.sqrt(s)
+    if norm > radius:
+        y[0] = y[0] * radius / norm
+
+
+def _papprox_kernel_update(t, theta, u, p, c, w, dtheta):
+    """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
+    nx, m, M = int(p[0]), int(p[1]), int(p[2])
+    matrix = p[3] != 0.0
+    S, eta = u[nx], p[4]
+    theta0 = p[9 + m:9 + m + M]
+    gain = p[9 + m + M:p.size - 2]
+    radius, eps = p[p.size - 2], p[p.size - 1]
+    xi = w[nx * m:nx * m + M]
+    base = w.size - 3 * M
+    yv, gy, gg = w[base:base + M], w[base + M:base + 2 * M], \
+        w[base + 2 * M:]
+    for k in range(M):
+        yv[k] = xi[k] * S - eta * (theta[k] - theta0[k])
+    _apply(gain, matrix, yv, gy)
+    r2 = radius * radius
+    s = 0.0
+    for k in range(M):
+        s += theta[k] * theta[k]
+    f = ((1.0 + eps) * s - r2) / (eps * r2)
+    push = 0.0
+    scale = 2.0 * (1.0 + eps) / (eps * r2)
+    if f > 0.0:
+        for k in range(M):
+            push += scale * theta[k] * gy[k]
+    if f <= 0.0 or push <= 0.0:
+        for k in range(M):
+            dtheta[k] = gy[k]
+        return
+    for k in range(M):
+        yv[k] = scale * theta[k]        # ∇f
+    _apply(gain, matrix, yv, gg)
+    den = 0.0
+    for k in range(M):
+        den += yv[k] * gg[k]
+    for k in range(M):
+        dtheta[k] = gy[k] - gg[k] * (push * f / den)
+
+
+def _apply(gain, matrix, v, out):
+    """out = Γ v, Γ a scalar or an M x M matrix (row by row)."""
+    M = v.size
+    if not matrix:
+        for k in range(M):
+            out[k] = gain[0] * v[k]
+        return
+    for i in range(M):
+        s = 0.0
+        for j in range(M):
+            s += gain[i * M + j] * v[j]
+        out[i] = s
+
+
+def _papprox_pack(params, *, grid, nx, keys):
+    head = _approx_pack(params, grid=grid, nx=nx, keys=keys[:3])
+    return np.concatenate((head, [params[keys[3]], params[keys[4]]]))
+
+
+def _papprox_scratch(params, *, nx, m, size, keys):
+    return _approx_scratch(params, nx=nx, m=m, size=size,
+                           keys=keys[:3]) + 3 * size
+
+
+def _papprox_validate(params, *, keys, size):
+    Phi, eta, theta0, radius, eps = keys
+    spd_gain(Phi, params[Phi], size)
+    positive_float(eta, params[eta])
+    vector(theta0, params[theta0], size)
+    positive_float(radius, params[radius])
+    positive_float(eps, params[eps])
+
+
+def _projected(basis, i, Phi, eta, theta0, theta_max, eps, eps_key, kwargs):
+    """`fuzzy_approximator` with ``theta_max``: θ̂_i onto a ball."""
+    nx, size = basis.n_inputs, basis.size
+    Phi = spd_gain("Phi", Phi, size)
+    eta = positive_float("eta", eta)
+    theta0 = vector("theta0", theta0, size)
+    theta_max = positive_float("theta_max", theta_max)
+    eps = positive_float("eps", eps)
+    norm = float(np.linalg.norm(theta0))
+    if norm >= theta_max:
+        raise ValueError(f"theta_max must exceed |theta0| = {norm:.6g} "
+                         f"(the estimate starts inside the ball); got "
+                         f"{theta_max!r}")
+    if not isinstance(eps_key, str) or not eps_key:
+        raise TypeError(f"eps_key must be a non-empty str; got {eps_key!r}")
+    keys = (param_name('Phi', i), param_name('eta', i),
+            param_name('theta0', i), f'theta{i}_max', eps_key)
+    static = dict(basis=basis, nx=nx, keys=keys)
+    xs = [x_name(j) for j in range(1, nx + 1)]
+    kwargs.setdefault('name', f'approx{i}')
+    kwargs.setdefault('inputs', xs + [surface_name(i)])
+    kwargs.setdefault('outputs', [fhat_name(i)])
+    kwargs.setdefault('states', [theta_name(i, k) for k in range(size)])
+    kwargs['params'] = {keys[0]: Phi, keys[1]: eta, keys[2]: theta0,
+                        keys[3]: theta_max, eps_key: eps,
+                        **kwargs.get('params', {})}
+    shape = dict(grid=basis._grid, nx=nx, keys=keys)
+    kernel = Kernel(_papprox_kernel_output, _papprox_kernel_update,
+                    partial(_papprox_pack, **shape),
+                    scratch=partial(_papprox_scratch, nx=nx,
+                                    m=basis.centers.size, size=size,
+                                    keys=keys))
+    return Block(partial(_papprox_update, **static),
+                 partial(_papprox_output, **static),
+                 feedthrough=kwargs['inputs'][:nx],
+                 validate=partial(_papprox_validate, keys=keys, size=size),
+                 kernel=kernel, **kwargs)

@@ -232,3 +232,53 @@ def test_every_contender_pickles_and_runs_the_same(case1):
         x0 = c.initial_state(loop, [1.0, 0.5, 0.0])
         assert np.array_equal(copy.dynamics(0.3, x0, []),
                               loop.dynamics(0.3, x0, [])), c.name
+
+
+def test_case1_variant_contenders_are_opt_in(case1):
+    """The unknown-direction, barrier and RBF contenders: named, each the
+    variant it says, on request only (CASE1_KEYS, which `compare --case 1`
+    and the README's table run, is unchanged)."""
+    d = case1.design
+    assert not set(bl.CASE1_VARIANT_KEYS) & set(bl.CASE1_KEYS)
+    assert len(bl.case1_contenders(d)) == 10
+    nus, bar, rbf = bl.case1_contenders(
+        d, only=list(reversed(bl.CASE1_VARIANT_KEYS)))   # listed in order
+    assert [c.name for c in (nus, bar, rbf)] == [
+        'Nussbaum (unknown direction)', 'barrier, k_b = 1.5', 'RBF networks']
+    loops = {c.name: c.closed_loop(case1.plant, case1.fault,
+                                   case1.reference) for c in (nus, bar, rbf)}
+    states = loops[nus.name].state_labels
+    assert 'zeta' in states and 'delta_hat' not in states
+    assert nus.initial['zeta'] == 0.0
+    assert bar.controller.params['k_b'] == bl.CASE1_OUTPUT_BOUND
+    assert abs(float(case1.initial_state[0])) < bl.CASE1_OUTPUT_BOUND
+    # networks, not the fuzzy systems: with θ = 1 a normalized fuzzy
+    # basis sums to f^ = 1, the (unnormalized) RBF network does not
+    assert [a.nstates for a in rbf.approximators] == [5, 25, 125]
+    for a in rbf.approximators:
+        u = np.zeros(a.ninputs)
+        u[0] = 0.3
+        assert abs(a.output(0.0, np.ones(a.nstates), u)[0] - 1.0) > 1e-3
+    for c in (nus, bar, rbf):
+        assert bl.has_kernels(loops[c.name]), c.name
+    with pytest.raises(ValueError, match="output_bound"):
+        bl.barrier_contender(d, 0.0)
+    with pytest.raises(ValueError, match="gamma_zeta"):
+        bl.nussbaum_contender(d, gamma_zeta=-1.0)
+
+
+def test_case1_variants_run_in_compare(case1):
+    """Each runs Case 1 to 20 s under the paper's fault on engine='numba'
+    and tracks; the barrier keeps |e| below k_b."""
+    pytest.importorskip('numba')
+    variants = bl.case1_contenders(case1.design,
+                                   only=bl.CASE1_VARIANT_KEYS)
+    res = bl.compare_case(case1, variants, engine='numba', fine=False)
+    for row in res.rows:
+        assert row['success'], row['name']
+        assert row['windows'][-1]['max_abs_e'] < 0.1, row['name']
+    bar = res.responses['barrier, k_b = 1.5']
+    e = bar.outputs[bar.output_labels.index('e')] if 'e' in \
+        bar.output_labels else bar.outputs[bar.output_labels.index('y')] \
+        - bar.outputs[bar.output_labels.index('yd')]
+    assert np.abs(e).max() < bl.CASE1_OUTPUT_BOUND

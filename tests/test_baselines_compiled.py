@@ -76,7 +76,8 @@ def tight(design, delta_max=1.1, theta_max=0.3):
                                    name='tight')
 
 
-@pytest.mark.parametrize('key', bl.CASE1_KEYS + ('tight',))
+@pytest.mark.parametrize('key', bl.CASE1_KEYS + bl.CASE1_VARIANT_KEYS
+                         + ('tight',))
 def test_kernels_pointwise(case1, design, key):
     c = tight(design) if key == 'tight' else \
         bl.case1_contenders(design, SAT, only=[key])[0]
@@ -87,7 +88,7 @@ def test_kernels_pointwise(case1, design, key):
 
 @pytest.mark.parametrize('key', ['backstepping-gain', 'command-filtered',
                                  'no-compensation', 'saturation-aware',
-                                 'tight'])
+                                 'tight', 'barrier', 'rbf'])
 def test_runs_agree(case1, design, key):
     c = tight(design, 1.05, 0.29) if key == 'tight' else \
         bl.case1_contenders(design, SAT, only=[key])[0]
@@ -103,6 +104,28 @@ def test_runs_agree(case1, design, key):
         # the command is clipped to the limits from their onset, 0.3 s
         u = rp.outputs[rp.output_labels.index('u')][rp.time >= 0.3]
         assert np.abs(u).max() == pytest.approx(3.0)
+
+
+def test_nussbaum_runs_on_both_engines(case1, design):
+    """The Nussbaum contender runs on both engines; its kernels are
+    checked pointwise (`test_kernels_pointwise`), not by a trajectory:
+    its high gain N(ζ) makes this run move by 0.40 (relative to its
+    peaks) between rtol = atol 1e-9 and 1e-11, and by 0.03 between 1e-10
+    and 1e-11 (measured, numba against numba), so a comparison at 1e-9
+    measures the solver, not the engines (as tests/test_method_family.py
+    finds for the option itself)."""
+    c = bl.case1_contenders(design, SAT, only=['nussbaum'])[0]
+    loop, x0 = loop_of(case1, c, SAT)
+    assert 'zeta' in loop.state_labels
+    T = np.linspace(0.0, 0.5, 51)
+    runs = [ac.simulate(loop, T, x0, engine=e, solve_ivp_kwargs=TIGHT)
+            for e in ('numba', 'python')]
+    for r in runs:
+        assert r.success and np.all(np.isfinite(r.outputs))
+        np.testing.assert_array_equal(r.time, T)
+    zeta = [r.states[loop.state_labels.index('zeta')] for r in runs]
+    assert zeta[0][0] == zeta[1][0] == 0.0 and min(zeta[0][-1],
+                                                    zeta[1][-1]) > 1.0
 
 
 def test_backstepping_kernel_is_the_generated_law():

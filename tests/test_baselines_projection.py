@@ -129,3 +129,30 @@ def test_projection_options_are_checked():
     ctrl = bl.projection_controller(d, bl.projection_options(d, 0.0, 2.0))
     with pytest.raises(ValueError, match="delta_min must be below"):
         ctrl.check_params(dict(ctrl.params, delta_max=-1.0))
+
+
+def test_projected_approximator_is_fuzzy_approximators_option(case1):
+    """The former name builds the same block: the same parameters, the
+    same trajectory (to the bit) as ``fuzzy_approximator(theta_max=)``,
+    which `adsc_approximators` uses."""
+    d = case1.design.replace(theta_max=0.3)
+    assert bl.project_ball is ac.fuzzy.project_ball
+    alias = [bl.projected_approximator(d.basis(i), d.Phi[i - 1],
+                                       d.eta[i - 1], d.theta0[i - 1], 0.3,
+                                       d.proj_eps, eps_key=f'theta{i}_eps')
+             for i in d.approximated_steps]
+    own = ac.closed_loop.adsc_approximators(d)
+    assert [a.params.keys() for a in alias] == [a.params.keys() for a in own]
+    fault = faults.loss_of_effectiveness(0.6, t1=0.3)
+    t = np.linspace(0, 0.5, 51)
+    runs = []
+    for approx in (alias, own):
+        loop = ac.adsc_closed_loop(case1.plant, fault, case1.reference, d,
+                                   approximators=approx)
+        x0 = ac.state_vector(loop, x1=0.2, theta1=0.025, theta2=0.025,
+                             theta3=0.025, delta_hat=1.0)
+        runs.append(ac.simulate(loop, t, x0,
+                                solve_ivp_kwargs=dict(rtol=1e-6, atol=1e-9)))
+    assert np.array_equal(runs[0].states, runs[1].states)
+    with pytest.raises(TypeError, match="theta_max"):
+        bl.projected_approximator(d.basis(1), 1.0, 1e-3, 0.0, None)

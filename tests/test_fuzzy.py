@@ -126,3 +126,136 @@ def test_approximator_bad_input(kwargs, err, match):
 def test_approximator_needs_basis():
     with pytest.raises(TypeError, match="basis must be a FuzzyBasis"):
         fuzzy_approximator([0, 1], 1.0, 0.1, 0.0)
+
+
+# -- the projected law (theta_max) --------------------------------------------
+
+def test_projected_approximator_against_project_ball():
+    """The update is `project_ball` of the paper's law; the output uses
+    θ̂ scaled back onto the ball beyond it."""
+    from adsc_control.fuzzy import project_ball
+    basis = FuzzyBasis(CENTERS, 1.5, 2)
+    radius, eps = 0.5, 0.2
+    a = fuzzy_approximator(basis, 3.0, 0.01, 0.02, step=3, theta_max=radius,
+                           eps=eps, eps_key='theta3_eps')
+    assert a.input_labels == ['x1', 'x2', 'S3']
+    assert sorted(a.params) == ['Phi3', 'eta3', 'theta3_0', 'theta3_eps',
+                                'theta3_max']
+    rng = np.random.default_rng(4)
+    active = 0
+    for _ in range(20):
+        theta = rng.normal(size=25)
+        theta *= rng.uniform(0.8, 1.1) * radius / np.linalg.norm(theta)
+        u = np.array([*rng.uniform(-3, 3, 2), rng.normal(scale=5)])
+        xi = basis(u[:2])
+        y = xi * u[2] - 0.01 * (theta - 0.02)
+        want = project_ball(theta, y, radius, eps, 3.0)
+        active += not np.allclose(want, 3.0 * y)
+        np.testing.assert_allclose(a.dynamics(0.0, theta, u), want,
+                                   rtol=1e-12, atol=1e-15)
+        norm = np.linalg.norm(theta)
+        value = xi @ theta * (radius / norm if norm > radius else 1.0)
+        assert a.output(0.0, theta, u)[0] == pytest.approx(value, rel=1e-12)
+    assert active > 0                       # the projection did something
+
+
+@pytest.mark.parametrize("kwargs, err, match", [
+    (dict(theta_max=0.02), ValueError, "theta_max must exceed"),
+    (dict(theta_max=-1.0), ValueError, "theta_max"),
+    (dict(theta_max=1.0, eps=0.0), ValueError, "eps"),
+    (dict(theta_max=1.0, eps_key=''), TypeError, "eps_key"),
+])
+def test_projected_approximator_bad_input(kwargs, err, match):
+    basis = FuzzyBasis(CENTERS, 1.5, 1)
+    with pytest.raises(err, match=match):
+        fuzzy_approximator(basis, 85, 1e-3, 0.025, **kwargs)
+
+
+def test_theta_max_needs_no_sympy():
+    """adsc_approximators of a design with theta_max builds and runs where
+    sympy cannot be imported, without importing the baselines."""
+    import subprocess
+    import sys
+    import textwrap
+    script = textwrap.dedent("""
+        import sys
+        sys.modules['sympy'] = None          # import sympy: ImportError
+        import numpy as np
+        import adsc_control as ac
+        from adsc_control.closed_loop import adsc_approximators
+        case = ac.paper_case(1)
+        design = case.design.replace(theta_max=20)
+        blocks = adsc_approximators(design)
+        assert [b.params['theta%d_max' % i] for i, b in
+                zip(design.approximated_steps, blocks)] == [20.0] * 3
+        loop = ac.adsc_closed_loop(case.plant, case.fault, case.reference,
+                                   design)
+        r = ac.simulate(loop, np.linspace(0, 0.05, 6), case.initial_state)
+        assert r.success
+        assert 'adsc_control.baselines' not in sys.modules
+        print('ok')
+    """)
+    done = subprocess.run([sys.executable, '-c', script],
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ['ok']
+
+
+@pytest.fixture(scope='module')
+def projected_loop():
+    """Case 1 with a ball small enough to be reached in 0.5 s."""
+    import adsc_control as ac
+    from adsc_control import faults
+    case = ac.paper_case(1)
+    design = case.design.replace(theta_max=0.3)
+    loop = ac.adsc_closed_loop(
+        case.plant, faults.loss_of_effectiveness(0.6, t1=0.3),
+        case.reference, design)
+    x0 = ac.state_vector(loop, x1=0.2, theta1=0.025, theta2=0.025,
+                         theta3=0.025, delta_hat=1.0)
+    return loop, x0
+
+
+def test_projected_runs_agree_on_both_engines(projected_loop):
+    """Parity as tests/test_engine_numba.py: at rtol = atol = 1e-9 every
+    output within 1e-6 of its peak (max(1, peak |y|)); and the ball was
+    reached, so the projection was exercised."""
+    pytest.importorskip('numba')
+    import adsc_control as ac
+    loop, x0 = projected_loop
+    T = np.linspace(0.0, 0.5, 51)
+    tight = dict(rtol=1e-9, atol=1e-9)
+    rn = ac.simulate(loop, T, x0, engine='numba', solve_ivp_kwargs=tight)
+    rp = ac.simulate(loop, T, x0, engine='python', solve_ivp_kwargs=tight)
+    assert rn.success and rp.success
+    scale = np.maximum(1.0, np.abs(rp.outputs).max(axis=1))
+    err = np.abs(rn.outputs - rp.outputs).max(axis=1) / scale
+    assert err.max() <= 1e-6, rp.output_labels[int(err.argmax())]
+    idx = [k for k, s in enumerate(loop.state_labels)
+           if s.startswith('theta1[')]
+    norm = np.linalg.norm(rp.states[idx], axis=0)
+    assert norm.max() > 0.3 / np.sqrt(1.1)          # past the inner ball
+    assert norm.max() <= 0.3 + 1e-6                 # and kept in the ball
+
+
+def test_projected_kernels_pointwise(projected_loop):
+    """The compiled right-hand side and outputs equal the python ones to
+    rounding, inside, in the layer of and outside the ball."""
+    pytest.importorskip('numba')
+    from adsc_control.engines import numba as engine
+    from adsc_control.engines.python import Counter, one_pass_system
+    loop, x0 = projected_loop
+    fast = one_pass_system(loop, None).system
+    compiled = engine.NumbaEngine(loop, None, None, Counter(), {})
+    rng = np.random.default_rng(11)
+    for k in range(30):
+        scale = 10.0 ** rng.integers(-1, 4) if k % 3 == 2 else 0.1
+        x = x0 + rng.normal(scale=scale, size=loop.nstates)
+        t = rng.uniform(0.0, 1.0)
+        dx = np.empty(loop.nstates)
+        compiled.program.rhs(t, x, compiled.p, dx)
+        np.testing.assert_allclose(dx, fast.dynamics(t, x, []), rtol=1e-9,
+                                   atol=1e-12)
+        np.testing.assert_allclose(compiled.output(t, x),
+                                   fast.output(t, x, []), rtol=1e-9,
+                                   atol=1e-12)

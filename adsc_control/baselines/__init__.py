@@ -15,8 +15,8 @@ command_filtered_controller    command-filtered backstepping (Farrell et
                                paper's approximators and δ̂ law
 no_compensation_controller     the paper's law, δ̂ held constant
 projection_controller          the paper's law, δ̂ projected onto an
-                               interval (and `projected_approximator`: θ̂_i
-                               onto a ball)
+                               interval (θ̂_i onto a ball: the option
+                               ``theta_max`` of `fuzzy_approximator`)
 saturation_aware_controller    the paper's law with an auxiliary system
                                against actuator-limit windup
 =============================  =============================================
@@ -48,11 +48,13 @@ from .saturation import saturation_aware_controller
 from .contenders import (Contender, paper_contender, backstepping_contender,
                          command_filtered_contender,
                          no_compensation_contender, projection_contender,
-                         saturation_aware_contender,
+                         saturation_aware_contender, nussbaum_contender,
+                         barrier_contender, rbf_contender,
                          matched_backstepping_gains, filter_bandwidth,
                          matched_omega, has_kernels)
 from .compare import Comparison, compare, compare_case, TOLERANCES
 from .case1 import (case1_contenders, case1_scenarios, CASE1_KEYS,
+                    CASE1_VARIANT_KEYS, CASE1_OUTPUT_BOUND,
                     CASE1_PEAK_SCALE, CASE1_BEST_BANDWIDTH, BANDWIDTHS,
                     peak_matched_scale, bandwidth_sweep, BandwidthSweep)
 
@@ -69,7 +71,9 @@ __all__ = [
     'compare_case', 'paper_contender', 'backstepping_contender',
     'command_filtered_contender', 'no_compensation_contender',
     'projection_contender', 'saturation_aware_contender',
+    'nussbaum_contender', 'barrier_contender', 'rbf_contender',
     'case1_contenders', 'case1_scenarios', 'CASE1_KEYS',
+    'CASE1_VARIANT_KEYS', 'CASE1_OUTPUT_BOUND',
     'CASE1_PEAK_SCALE', 'CASE1_BEST_BANDWIDTH', 'BANDWIDTHS',
     'peak_matched_scale', 'bandwidth_sweep', 'BandwidthSweep',
     'matched_backstepping_gains', 'filter_bandwidth', 'matched_omega',

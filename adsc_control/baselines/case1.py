@@ -26,6 +26,19 @@ projection                  δ̂ in [δ̂(0), 25], |θ̂_i| <= 20
 saturation-aware            told the limits of a `saturation` fault
 ==========================  ==============================================
 
+and, on request only (`CASE1_VARIANT_KEYS`, through ``only=``: they are
+not part of ``adsc-control compare --case 1`` nor of the README's
+table), the method family's other variants:
+
+==========================  ==============================================
+nussbaum                    input-gain sign unknown: Nussbaum gain
+                            N(ζ) = ζ² cos ζ, γ_ζ = 1, ζ(0) = 0
+barrier                     barrier Lyapunov function at step 1, k_b =
+                            `CASE1_OUTPUT_BOUND` (|e(0)| = 1 in Case 1)
+rbf                         RBF networks on the fuzzy grid
+                            (`adsc_control.rbf.rbf_approximators`)
+==========================  ==============================================
+
 `bandwidth_sweep` runs the paper's law and command-filtered backstepping
 at each bandwidth of a grid (`BANDWIDTHS`): where each is at its best.
 """
@@ -43,9 +56,12 @@ from .contenders import (DEFAULT_OMEGA, backstepping_contender,
                          command_filtered_contender, filter_bandwidth,
                          matched_backstepping_gains, matched_omega,
                          no_compensation_contender, paper_contender,
-                         projection_contender, saturation_aware_contender)
+                         projection_contender, saturation_aware_contender,
+                         nussbaum_contender, barrier_contender,
+                         rbf_contender)
 
 __all__ = ['case1_scenarios', 'case1_contenders', 'CASE1_KEYS',
+           'CASE1_VARIANT_KEYS', 'CASE1_OUTPUT_BOUND',
            'CASE1_PEAK_SCALE', 'BANDWIDTHS', 'CASE1_BEST_BANDWIDTH',
            'peak_matched_scale', 'bandwidth_sweep', 'BandwidthSweep']
 
@@ -54,6 +70,19 @@ CASE1_KEYS = ('paper', 'paper-matched', 'backstepping', 'backstepping-gain',
               'backstepping-peak', 'command-filtered',
               'command-filtered-matched', 'command-filtered-best',
               'no-compensation', 'projection', 'saturation-aware')
+
+#: Short names of the opt-in contenders of `case1_contenders` (``only=``),
+#: in order, after `CASE1_KEYS`: the unknown-direction (Nussbaum), the
+#: barrier and the RBF variants. Each adds about 0.1 s warm on
+#: engine='numba' to a run of Case 1 (fine=False); they are kept out of
+#: `CASE1_KEYS` so that ``adsc-control compare --case 1`` and the
+#: README's comparison (``adsc_control/data/report.json``) stay as
+#: published.
+CASE1_VARIANT_KEYS = ('nussbaum', 'barrier', 'rbf')
+
+#: k_b of the ``barrier`` contender: above Case 1's |e(0)| = |x1(0) -
+#: yd(0)| = 1, which the barrier must start inside.
+CASE1_OUTPUT_BOUND = 1.5
 
 #: -3 dB bandwidths (rad/s) of `bandwidth_sweep`.
 BANDWIDTHS = (25.0, 50.0, 100.0, 200.0, 300.0, 500.0, 1000.0)
@@ -110,15 +139,21 @@ def case1_contenders(design, fault=None, omega=DEFAULT_OMEGA, only=None):
         Frequency of the ``command-filtered`` contender's filters (rad/s);
         ``paper-matched`` gets their bandwidth.
     only : sequence of str, optional
-        A subset of `CASE1_KEYS` (listed in that order).
+        A subset of `CASE1_KEYS` and `CASE1_VARIANT_KEYS` (listed in that
+        order; default `CASE1_KEYS`).
+
+    Returns
+    -------
+    list of Contender
     """
     from ..faults import saturation
     design = require_design(design)
     keys = CASE1_KEYS if only is None else tuple(only)
-    unknown = sorted(set(keys) - set(CASE1_KEYS))
+    valid = CASE1_KEYS + CASE1_VARIANT_KEYS
+    unknown = sorted(set(keys) - set(valid))
     if unknown or isinstance(only, str):
         raise ValueError(f"only must name controllers among "
-                         f"{list(CASE1_KEYS)}; got {only!r}")
+                         f"{list(valid)}; got {only!r}")
     omega = positive_float("omega", omega)
     zeta = 0.9
     tau = design.tau[0]
@@ -167,6 +202,12 @@ def case1_contenders(design, fault=None, omega=DEFAULT_OMEGA, only=None):
         p = fault.params
         out.append(saturation_aware_contender(design, p['lower'],
                                               p['upper'], p['t1']))
+    variants = {
+        'nussbaum': lambda: nussbaum_contender(design),
+        'barrier': lambda: barrier_contender(design, CASE1_OUTPUT_BOUND),
+        'rbf': lambda: rbf_contender(design),
+    }
+    out += [variants[k]() for k in CASE1_VARIANT_KEYS if k in keys]
     return out
 
 

@@ -44,15 +44,18 @@ from .contenders import (DEFAULT_OMEGA, Contender, backstepping_contender,
                          has_kernels, matched_backstepping_gains,
                          matched_omega, no_compensation_contender,
                          paper_contender, projection_contender,
-                         saturation_aware_contender)
+                         saturation_aware_contender, nussbaum_contender,
+                         barrier_contender, rbf_contender)
 
 __all__ = ['Contender', 'Comparison', 'compare', 'compare_case',
            'paper_contender', 'backstepping_contender',
            'command_filtered_contender', 'no_compensation_contender',
            'projection_contender', 'saturation_aware_contender',
+           'nussbaum_contender', 'barrier_contender', 'rbf_contender',
            'matched_backstepping_gains', 'filter_bandwidth', 'matched_omega',
            'DEFAULT_OMEGA', 'TOLERANCES', 'FINE_STEP', 'has_kernels',
-           'case1_contenders', 'case1_scenarios', 'CASE1_KEYS']
+           'case1_contenders', 'case1_scenarios', 'CASE1_KEYS',
+           'CASE1_VARIANT_KEYS']
 
 #: Solver tolerances of `compare` by name: ``'converged'`` (the default;
 #: figures within 1 % of rtol 1e-10) and ``'scipy'`` (solve_ivp's own
@@ -68,7 +71,8 @@ START_GRID = (1e-7, 0.05, 1.01)
 
 def __getattr__(name):
     # Case 1's comparison lives in `case1`, which imports this module
-    if name in ('case1_contenders', 'case1_scenarios', 'CASE1_KEYS'):
+    if name in ('case1_contenders', 'case1_scenarios', 'CASE1_KEYS',
+                'CASE1_VARIANT_KEYS'):
         from . import case1
         return getattr(case1, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -30,7 +30,8 @@ import sympy as sp
 
 from .._validate import finite_float, positive_float, sequence
 from ..blocks import theta_name, x_name
-from ..closed_loop import adsc_approximators, adsc_closed_loop, state_vector
+from ..closed_loop import (adsc_approximators, adsc_closed_loop,
+                           initial_estimates, state_vector)
 from ..controller import adsc_controller
 from ..design import ADSCDesign, default_design
 from ._common import require_design
@@ -42,6 +43,7 @@ from .projection import ProjectionOptions, projection_options
 __all__ = ['Contender', 'paper_contender', 'backstepping_contender',
            'command_filtered_contender', 'no_compensation_contender',
            'projection_contender', 'saturation_aware_contender',
+           'nussbaum_contender', 'barrier_contender', 'rbf_contender',
            'matched_backstepping_gains', 'filter_bandwidth', 'matched_omega',
            'DEFAULT_OMEGA']
 
@@ -279,6 +281,94 @@ def saturation_aware_contender(design, lower, upper, t_limits=0.0,
     return Contender(_name(name, 'saturation-aware'), design,
                      adsc_controller(design.replace(
                          u_limits=(lower, upper), t_limits=t_limits)),
+                     initial=_estimates(design))
+
+
+def nussbaum_contender(design, gamma_zeta=None, zeta0=None, name=None):
+    """The paper's law for an input gain of unknown sign, a `Contender`.
+
+    The design with ``direction='unknown'`` (`adsc_design`): u = -N(ζ)
+    α_n / b0 with the Nussbaum gain N(ζ) = ζ² cos ζ and dζ/dt = γ_ζ S_n
+    α_n in place of δ̂ (Ge and Wang 2002).
+
+    Parameters
+    ----------
+    design : ADSCDesign
+    gamma_zeta, zeta0 : float, optional
+        γ_ζ > 0 and ζ(0) (default: the design's, 1 and 0 unless set).
+    name : str, optional
+        Its label (default ``'Nussbaum (unknown direction)'``).
+
+    Returns
+    -------
+    Contender
+        Its initial estimates: θ̂_i^0 and ζ(0).
+    """
+    design = require_design(design)
+    changes = dict(direction='unknown')
+    if gamma_zeta is not None:
+        changes['gamma_zeta'] = positive_float("gamma_zeta", gamma_zeta)
+    if zeta0 is not None:
+        changes['zeta0'] = finite_float("zeta0", zeta0)
+    unknown = design.replace(**changes)
+    init = _estimates(design)
+    init.pop('delta_hat')
+    init.update(initial_estimates(unknown))
+    return Contender(_name(name, 'Nussbaum (unknown direction)'), design,
+                     adsc_controller(unknown), initial=init)
+
+
+def barrier_contender(design, output_bound, name=None):
+    """The paper's law with a barrier Lyapunov function at step 1.
+
+    The design with ``output_bound=k_b`` (`adsc_design`): |e(t)| < k_b
+    whenever |e(0)| < k_b (Tee, Ge and Tay 2009). The start must lie
+    inside the bound (`adsc_control.paper_case` refuses one that does
+    not; `compare` does not check it).
+
+    Parameters
+    ----------
+    design : ADSCDesign
+    output_bound : float
+        k_b > 0.
+    name : str, optional
+        Its label (default ``'barrier, k_b = <k_b>'``).
+
+    Returns
+    -------
+    Contender
+    """
+    design = require_design(design)
+    k_b = positive_float("output_bound", output_bound)
+    return Contender(_name(name, f'barrier, k_b = {k_b:g}'), design,
+                     adsc_controller(design.replace(output_bound=k_b)),
+                     initial=_estimates(design))
+
+
+def rbf_contender(design, name=None, **kwargs):
+    """The paper's law with RBF networks for the fuzzy systems.
+
+    `adsc_control.rbf.rbf_approximators` of the design (by default on
+    the fuzzy rule grid's centres and width: as many weights, the same
+    Φ_i, η_i, θ̂_i^0) in place of `fuzzy_approximator`.
+
+    Parameters
+    ----------
+    design : ADSCDesign
+    name : str, optional
+        Its label (default ``'RBF networks'``).
+    **kwargs
+        ``centers``, ``width``, ``normalize`` of `rbf_approximators`.
+
+    Returns
+    -------
+    Contender
+    """
+    from ..rbf import rbf_approximators
+    design = require_design(design)
+    return Contender(_name(name, 'RBF networks'), design,
+                     adsc_controller(design),
+                     approximators=rbf_approximators(design, **kwargs),
                      initial=_estimates(design))
 
 

@@ -46,24 +46,19 @@ Both are options of the design now (``adsc_design(...,
 delta_bounds=(lo, hi), theta_max=r)``, see ``docs/method_family.md``),
 which `adsc_controller` and `adsc_closed_loop` read;
 `projection_controller` and `projection_approximators` are deprecated
-aliases for one release. Both blocks have numba kernels: the
-controller's is `adsc_control.controller`'s, the projected
-approximator's reuses the fuzzy basis kernel of `adsc_control.fuzzy` and
-adds the projection.
+aliases for one release. Both blocks live outside the baselines and need
+no sympy: the controller in `adsc_control.controller`, the projected
+approximator in `adsc_control.fuzzy` (``fuzzy_approximator(...,
+theta_max=r)``; `projected_approximator` and `project_ball` here are the
+same objects by their former names). Both have numba kernels.
 """
 
 import dataclasses
-import math
-from functools import partial
 
 import numpy as np
 
-from .._validate import (finite_float, positive_float, sequence, spd_gain,
-                         vector)
-from ..blocks import (Block, Kernel, fhat_name, param_name, surface_name,
-                      theta_name, x_name)
-from ..fuzzy import (FuzzyBasis, _approx_kernel_output, _approx_pack,
-                     _approx_scratch, fuzzy_approximator)
+from .._validate import finite_float, positive_float, sequence
+from ..fuzzy import FuzzyBasis, fuzzy_approximator, project_ball  # noqa: F401
 from ..closed_loop import adsc_approximators
 from ..controller import adsc_controller, project_interval
 from ._common import require_design
@@ -74,168 +69,15 @@ __all__ = ['ProjectionOptions', 'projection_options', 'project_interval',
            'projection_approximators']
 
 
-def project_ball(theta, rate, radius, eps, gain):
-    """Projection of dθ/dt = Γ `rate` keeping |θ| <= `radius`.
-
-    Parameters
-    ----------
-    theta, rate : ndarray
-        The estimate θ and the unprojected direction y.
-    radius, eps : float
-        Ball radius r and boundary-layer width ε > 0.
-    gain : float or ndarray
-        Γ: a positive scalar or an SPD matrix.
-
-    Returns
-    -------
-    ndarray
-        Proj(θ, Γ y).
-
-    Examples
-    --------
-    >>> th = np.array([1.0, 0.0])             # on the boundary, r = 1
-    >>> [round(float(v), 12) + 0.0 for v in
-    ...  project_ball(th, np.array([1.0, 1.0]), 1.0, 0.1, 2.0)]
-    [0.0, 2.0]
-    """
-    scalar = np.ndim(gain) == 0
-    gy = gain * rate if scalar else gain @ rate
-    r2 = radius * radius
-    f = ((1.0 + eps) * float(theta @ theta) - r2) / (eps * r2)
-    if f <= 0.0:
-        return gy
-    grad = (2.0 * (1.0 + eps) / (eps * r2)) * theta
-    push = float(grad @ gy)
-    if push <= 0.0:
-        return gy
-    ggrad = gain * grad if scalar else gain @ grad
-    return gy - ggrad * (push * f / float(grad @ ggrad))
-
-
-# -- the approximator ---------------------------------------------------------
-
-def _xi(basis, nx, u):
-    return basis(u[:nx])
-
-
-def _papprox_update(t, theta, u, params, *, basis, nx, keys):
-    """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
-    Phi, eta, theta0, radius, eps = keys
-    xi = _xi(basis, nx, u)
-    y = xi * u[nx] - params[eta] * (theta - params[theta0])
-    return project_ball(theta, y, params[radius], params[eps], params[Phi])
-
-
-def _papprox_output(t, theta, u, params, *, basis, nx, keys):
-    """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5), θ̂_i scaled into the ball."""
-    # the projection keeps the state in the ball; scaling the value used
-    # back onto it removes what the solver's error adds
-    norm = float(np.sqrt(theta @ theta))
-    radius = params[keys[3]]
-    value = float(_xi(basis, nx, u) @ theta)
-    return [value * radius / norm if norm > radius else value]
-
-
-# -- kernel (engine='numba') --------------------------------------------------
-#
-# p = the fuzzy approximator's (`fuzzy._approx_pack`), then [r, ε]
-# w = the fuzzy approximator's scratch (ξ_i at w[n_x m:n_x m + M]), then
-#     y, Γy and Γ∇f (M each)
-
-def _papprox_kernel_output(t, theta, u, p, c, w, y):
-    """f̂_i = θ̂_iᵀ ξ_i (5), θ̂_i scaled into the ball (as the Python)."""
-    _approx_kernel_output(t, theta, u, p, c, w, y)
-    radius = p[p.size - 2]
-    s = 0.0
-    for k in range(theta.size):
-        s += theta[k] * theta[k]
-    norm = math.sqrt(s)
-    if norm > radius:
-        y[0] = y[0] * radius / norm
-
-
-def _papprox_kernel_update(t, theta, u, p, c, w, dtheta):
-    """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
-    nx, m, M = int(p[0]), int(p[1]), int(p[2])
-    matrix = p[3] != 0.0
-    S, eta = u[nx], p[4]
-    theta0 = p[9 + m:9 + m + M]
-    gain = p[9 + m + M:p.size - 2]
-    radius, eps = p[p.size - 2], p[p.size - 1]
-    xi = w[nx * m:nx * m + M]
-    base = w.size - 3 * M
-    yv, gy, gg = w[base:base + M], w[base + M:base + 2 * M], \
-        w[base + 2 * M:]
-    for k in range(M):
-        yv[k] = xi[k] * S - eta * (theta[k] - theta0[k])
-    _apply(gain, matrix, yv, gy)
-    r2 = radius * radius
-    s = 0.0
-    for k in range(M):
-        s += theta[k] * theta[k]
-    f = ((1.0 + eps) * s - r2) / (eps * r2)
-    push = 0.0
-    scale = 2.0 * (1.0 + eps) / (eps * r2)
-    if f > 0.0:
-        for k in range(M):
-            push += scale * theta[k] * gy[k]
-    if f <= 0.0 or push <= 0.0:
-        for k in range(M):
-            dtheta[k] = gy[k]
-        return
-    for k in range(M):
-        yv[k] = scale * theta[k]        # ∇f
-    _apply(gain, matrix, yv, gg)
-    den = 0.0
-    for k in range(M):
-        den += yv[k] * gg[k]
-    for k in range(M):
-        dtheta[k] = gy[k] - gg[k] * (push * f / den)
-
-
-def _apply(gain, matrix, v, out):
-    """out = Γ v, Γ a scalar or an M x M matrix (row by row)."""
-    M = v.size
-    if not matrix:
-        for k in range(M):
-            out[k] = gain[0] * v[k]
-        return
-    for i in range(M):
-        s = 0.0
-        for j in range(M):
-            s += gain[i * M + j] * v[j]
-        out[i] = s
-
-
-def _papprox_pack(params, *, grid, nx, keys):
-    head = _approx_pack(params, grid=grid, nx=nx, keys=keys[:3])
-    return np.concatenate((head, [params[keys[3]], params[keys[4]]]))
-
-
-def _papprox_scratch(params, *, nx, m, size, keys):
-    return _approx_scratch(params, nx=nx, m=m, size=size,
-                           keys=keys[:3]) + 3 * size
-
-
-def _papprox_validate(params, *, keys, size):
-    Phi, eta, theta0, radius, eps = keys
-    spd_gain(Phi, params[Phi], size)
-    positive_float(eta, params[eta])
-    vector(theta0, params[theta0], size)
-    positive_float(radius, params[radius])
-    positive_float(eps, params[eps])
-
-
 def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
                            step=None, eps_key='proj_eps', **kwargs):
-    """Fuzzy approximator with θ̂_i projected onto |θ̂_i| <= θ_max.
+    """``fuzzy_approximator(..., theta_max=, eps=, eps_key=)``, by its
+    former name.
 
     The law of `fuzzy_approximator` through `project_ball`; the same
     signals and parameters (``Phi{i}``, ``eta{i}``, ``theta{i}_0``) plus
-    ``theta{i}_max`` (the radius) and ``proj_eps`` (ε). The operator
-    keeps the state θ̂_i in the ball in exact arithmetic; the output uses
-    θ̂_i scaled back onto the ball where the solver's error (of the
-    order of its tolerance) carried it outside.
+    ``theta{i}_max`` (the radius) and `eps_key` (ε). Both now live in
+    `adsc_control.fuzzy`, which needs no sympy.
 
     Parameters
     ----------
@@ -249,8 +91,9 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
     step : int, optional
         Step index i (default `basis.n_inputs`).
     eps_key : str, optional
-        The key of ε in ``params`` (default ``'proj_eps'``; the blocks
-        `adsc_control.adsc_approximators` builds use ``theta{i}_eps``).
+        The key of ε in ``params`` (default ``'proj_eps'``).
+    **kwargs
+        As `fuzzy_approximator`.
 
     Returns
     -------
@@ -264,50 +107,13 @@ def projected_approximator(basis, Phi, eta, theta0, theta_max, eps=0.1, *,
     >>> a.input_labels, sorted(a.params)
     (['x1', 'S1'], ['Phi1', 'eta1', 'proj_eps', 'theta1_0', 'theta1_max'])
     """
-    if not isinstance(basis, FuzzyBasis):
-        raise TypeError(f"basis must be a FuzzyBasis; got {basis!r}")
-    nx, size = basis.n_inputs, basis.size
-    if step is None:
-        i = nx
-    elif isinstance(step, bool) or not isinstance(step, int) or step < nx:
-        raise ValueError(f"step must be an integer >= {nx} (the basis "
-                         f"inputs); got {step!r}")
-    else:
-        i = step
-    Phi = spd_gain("Phi", Phi, size)
-    eta = positive_float("eta", eta)
-    theta0 = vector("theta0", theta0, size)
-    theta_max = positive_float("theta_max", theta_max)
-    eps = positive_float("eps", eps)
-    norm = float(np.linalg.norm(theta0))
-    if norm >= theta_max:
-        raise ValueError(f"theta_max must exceed |theta0| = {norm:.6g} "
-                         f"(the estimate starts inside the ball); got "
-                         f"{theta_max!r}")
-    if not isinstance(eps_key, str) or not eps_key:
-        raise TypeError(f"eps_key must be a non-empty str; got {eps_key!r}")
-    keys = (param_name('Phi', i), param_name('eta', i),
-            param_name('theta0', i), f'theta{i}_max', eps_key)
-    static = dict(basis=basis, nx=nx, keys=keys)
-    xs = [x_name(j) for j in range(1, nx + 1)]
-    kwargs.setdefault('name', f'approx{i}')
-    kwargs.setdefault('inputs', xs + [surface_name(i)])
-    kwargs.setdefault('outputs', [fhat_name(i)])
-    kwargs.setdefault('states', [theta_name(i, k) for k in range(size)])
-    kwargs['params'] = {keys[0]: Phi, keys[1]: eta, keys[2]: theta0,
-                        keys[3]: theta_max, eps_key: eps,
-                        **kwargs.get('params', {})}
-    shape = dict(grid=basis._grid, nx=nx, keys=keys)
-    kernel = Kernel(_papprox_kernel_output, _papprox_kernel_update,
-                    partial(_papprox_pack, **shape),
-                    scratch=partial(_papprox_scratch, nx=nx,
-                                    m=basis.centers.size, size=size,
-                                    keys=keys))
-    return Block(partial(_papprox_update, **static),
-                 partial(_papprox_output, **static),
-                 feedthrough=kwargs['inputs'][:nx],
-                 validate=partial(_papprox_validate, keys=keys, size=size),
-                 kernel=kernel, **kwargs)
+    if theta_max is None:
+        raise TypeError("theta_max must be a radius > |theta0| (a float); "
+                        "got None (for the unprojected law call "
+                        "fuzzy_approximator)")
+    return fuzzy_approximator(basis, Phi, eta, theta0, step=step,
+                              theta_max=theta_max, eps=eps, eps_key=eps_key,
+                              **kwargs)
 
 
 # -- the options and the blocks they make -------------------------------------
