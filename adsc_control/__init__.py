@@ -10,7 +10,7 @@ builds the paper's simulation cases.
 """
 
 from .exceptions import (AdscWarning, ParameterWarning, SolverWarning,
-                         EngineWarning, CacheWarning)
+                         EngineWarning, CacheWarning, AdscDeprecationWarning)
 from .blocks import Block
 from .fuzzy import FuzzyBasis, fuzzy_approximator
 from .plant import strict_feedback_plant
@@ -57,6 +57,7 @@ __all__ = [
     'paper_case', 'stability_conditions', 'explore', 'sweep', 'grid',
     'random_faults', 'ClosedLoop', 'SerialExecutor', 'convergence',
     'AdscWarning', 'ParameterWarning', 'SolverWarning', 'EngineWarning',
-    'CacheWarning', 'block_diagram', 'RBFBasis', 'rbf_approximator',
+    'CacheWarning', 'AdscDeprecationWarning', 'block_diagram', 'RBFBasis',
+    'rbf_approximator',
     'rbf_approximators', 'lyapunov_view', 'LyapunovView', 'tune',
 ]

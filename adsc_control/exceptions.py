@@ -12,7 +12,7 @@ construction) and `adsc_control.SimulationError` (a run that fails).
 """
 
 __all__ = ['AdscWarning', 'ParameterWarning', 'SolverWarning',
-           'EngineWarning', 'CacheWarning']
+           'EngineWarning', 'CacheWarning', 'AdscDeprecationWarning']
 
 
 class AdscWarning(UserWarning):
@@ -36,3 +36,9 @@ class EngineWarning(AdscWarning):
 class CacheWarning(AdscWarning):
     """The engine's disk cache was damaged or unusable, and worked around
     (the run is not affected; only the time to compile)."""
+
+
+class AdscDeprecationWarning(AdscWarning, DeprecationWarning):
+    """A name of ours that goes away in the next release (a
+    `DeprecationWarning` too, shown by default where it is called from
+    ``__main__`` and in tests, as Python's own)."""

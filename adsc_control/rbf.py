@@ -485,16 +485,14 @@ def rbf_approximator(centers, width, Phi, eta, theta0, *, n_inputs=None,
     kwargs.setdefault('states', [theta_name(i, k) for k in range(size)])
     kwargs['params'] = {**defaults, **kwargs.get('params', {})}
     law = _Network(basis, keys)
-    block = Block(law.update, law.output,
-                  feedthrough=kwargs['inputs'][:nx],   # f̂_i: x̄_i, not S_i
-                  validate=partial(_rbf_validate, keys=keys, size=size),
-                  kernel=Kernel(_rbf_kernel_output, _rbf_kernel_update,
-                                partial(_rbf_pack, basis=basis, keys=keys),
-                                scratch=partial(_rbf_scratch, keys=keys,
-                                                size=size)),
-                  **kwargs)
-    block.basis = basis
-    return block
+    return Block(law.update, law.output,
+                 feedthrough=kwargs['inputs'][:nx],   # f̂_i: x̄_i, not S_i
+                 validate=partial(_rbf_validate, keys=keys, size=size),
+                 kernel=Kernel(_rbf_kernel_output, _rbf_kernel_update,
+                               partial(_rbf_pack, basis=basis, keys=keys),
+                               scratch=partial(_rbf_scratch, keys=keys,
+                                               size=size)),
+                 **kwargs)
 
 
 def _step_index(step, n_inputs):

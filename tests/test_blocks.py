@@ -107,7 +107,9 @@ ALLOWED = {('self', None),
            ('blowup', 'terminal'), ('spent', 'terminal'),
            # ipywidgets and pandas are driven by attribute assignment
            ('slider', 'tooltip'), ('widget', 'value'), ('entry', 'value'),
-           ('frame', 'index')}
+           ('frame', 'index'),
+           # our own records: the diagram's edges, a run's arrays freed
+           ('edge', 'signals'), ('run', 'X'), ('run', 'Y')}
 
 
 def test_no_attribute_is_set_on_control_objects_after_construction():

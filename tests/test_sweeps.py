@@ -161,6 +161,11 @@ def test_workers_keep_the_loops_of_a_case_across_sweeps(short_case):
     scenarios = [{'fault': 'bias', 't1': 0.4, 'f0': 0.05},
                  {'fault': 'dead_zone', 't1': 0.5}]
     other = ac.paper_case(1, t_final=1.0)
+    from adsc_control.sweeps import worker
+    # a forked worker inherits this process's caches (earlier sweeps on a
+    # SerialExecutor in the same test process): start it with none
+    worker._LOOPS.clear()
+    worker._TARGETS.clear()
     with ProcessPoolExecutor(1) as pool:
         sweep(short_case, scenarios, executor=pool, progress=False)
         tokens, loops = pool.submit(_worker_state).result()

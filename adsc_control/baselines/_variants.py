@@ -10,6 +10,7 @@ callbacks and kernel: the law has one home, `adsc_control.controller`.
 
 import warnings
 
+from ..exceptions import AdscDeprecationWarning
 from ..controller import GAIN_MODES, adsc_controller, project_interval
 from ._common import require_design
 
@@ -24,12 +25,13 @@ assert set(DELTA_MODES) <= set(GAIN_MODES)
 def deprecated(old, new):
     """Warn that the factory `old` is deprecated in favour of `new`.
 
-    A `DeprecationWarning` pointing at the caller's line (the old
+    An `AdscDeprecationWarning` (a `DeprecationWarning`) pointing at the
+    caller's line (the old
     factories stay for one release).
     """
     warnings.warn(f"{old} is deprecated and will be removed in the next "
                   f"release; use {new} (the same block, the same "
-                  f"trajectories)", DeprecationWarning, stacklevel=3)
+                  f"trajectories)", AdscDeprecationWarning, stacklevel=3)
 
 
 def variant_controller(design, *, delta='adaptive', saturation=False,

@@ -136,7 +136,8 @@ def run(args, stream=None):
     _common.use_agg()
     from ..cases import paper_case
     from ..baselines import (case1_contenders, case1_scenarios, compare_case,
-                             complexity_table, bandwidth_sweep, CASE1_KEYS)
+                             complexity_table, bandwidth_sweep, CASE1_KEYS,
+                             CASE1_VARIANT_KEYS)
 
     try:
         orders = parse_orders(args.orders)
@@ -149,10 +150,11 @@ def run(args, stream=None):
     if args.controllers is not None:
         only = tuple(s.strip() for s in args.controllers.split(',')
                      if s.strip())
-        unknown = sorted(set(only) - set(CASE1_KEYS))
+        known = CASE1_KEYS + CASE1_VARIANT_KEYS
+        unknown = sorted(set(only) - set(known))
         if unknown or not only:
             args.subparser.error(f"argument --controllers: choose among "
-                                 f"{','.join(CASE1_KEYS)}; got "
+                                 f"{','.join(known)}; got "
                                  f"{args.controllers!r}")
     if not args.saturation_limit > 0:
         args.subparser.error(f"argument --saturation-limit: must be "

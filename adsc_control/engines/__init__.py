@@ -9,20 +9,18 @@ only then.
 Every engine is a runner class with the same small interface, which
 `adsc_control.simulation.simulate` uses and nothing else:
 
-``Runner(sys, diagram, params, counter, *, ivp, method, fast,
-record_steps)``
-    set up one run of the closed loop `sys` (`diagram` its
-    `flatten(sys)`), counting evaluations on `counter`
-    (`adsc_control.engines.segment.Counter`);
-``run(t0, t1, tout, x0, Y, X, state_bound, budget, horizon)``
-    integrate one segment, writing the outputs and states at the times
-    `tout` into the rows of `Y` and `X`; return a `segment.Segment`, or
-    raise `segment.BlockFailure` (with the rows up to the last accepted
-    step written);
-``output(t, x)``, ``leaf_inputs(t, x)``, ``leaf_params``,
-``step_outputs()``
-    one output vector, every leaf's input, the merged parameters, and the
-    outputs at the accepted steps recorded.
+- ``Runner(sys, diagram, params, counter, *, ivp, method, fast,
+  record_steps)`` sets up one run of the closed loop `sys` (`diagram` its
+  `flatten(sys)`), counting evaluations on `counter`
+  (`adsc_control.engines.segment.Counter`);
+- ``run(t0, t1, tout, x0, Y, X, state_bound, budget, horizon)`` integrates
+  one segment, writing the outputs and states at the times `tout` into the
+  rows of `Y` and `X`, and returns a `segment.Segment`, or raises
+  `segment.BlockFailure` (with the rows up to the last accepted step
+  written);
+- ``output(t, x)``, ``leaf_inputs(t, x)``, ``leaf_params`` and
+  ``step_outputs()`` give one output vector, every leaf's input, the merged
+  parameters, and the outputs at the accepted steps recorded.
 
 No engine module imports `adsc_control.simulation`.
 """

@@ -420,6 +420,7 @@ def render(data):
 
     Examples
     --------
+    >>> from adsc_control.report import load
     >>> tables = render(load())
     >>> print(tables['cases'].splitlines()[0])
     | case | plant | max\\|e\\| (window) | peak \\|u\\| | δ̂ range |
