@@ -18,11 +18,9 @@ the space, then rounds of local refinement around the current front
 (see `tune`).
 """
 
-import concurrent.futures as cf
 import inspect
 import math
 import numbers
-import os
 import re
 import time
 import warnings
@@ -37,6 +35,7 @@ from .cases import PaperCase
 from .exceptions import AdscWarning, ParameterWarning
 from .metrics import DEFAULT_WINDOWS
 from .simulation import check_param_keys, param_keys
+from .sweeps.driver import own_executor
 
 __all__ = ['tune', 'pareto_front', 'front_figure', 'TuneResult',
            'OBJECTIVES', 'DEFAULT_SPACE', 'FAMILIES', 'default_window']
@@ -310,24 +309,6 @@ def _window(window, t0, T):
         raise ValueError(f"window must satisfy {t0:g} <= start < end <= "
                          f"{T:g} s (the run's span); got {window!r}")
     return a, b
-
-
-def _executor(executor):
-    """(executor, owned): one pool for every round of the search."""
-    if executor is None:
-        return cf.ProcessPoolExecutor(os.cpu_count() or 1), True
-    if isinstance(executor, numbers.Integral) and not isinstance(
-            executor, (bool, np.bool_)):
-        if executor < 1:
-            raise ValueError(f"executor must be at least 1 worker process; "
-                             f"got {executor!r}")
-        return cf.ProcessPoolExecutor(int(executor)), True
-    if not isinstance(executor, cf.Executor):
-        raise TypeError(f"executor must be a concurrent.futures.Executor "
-                        f"(e.g. ProcessPoolExecutor(), or a dask client's "
-                        f"client.get_executor()), a number of processes or "
-                        f"None; got {executor!r}")
-    return executor, False
 
 
 # -- the search ---------------------------------------------------------------
@@ -663,7 +644,7 @@ def tune(case, space=None, objectives=('max_abs_e', 'control_energy'), *,
         origin += ['initial'] * n_initial
         round_of += [0] * n_initial
 
-    pool, owned = _executor(executor)
+    pool, owned = own_executor(executor)
     options['executor'] = pool
     bar = None
     if progress:

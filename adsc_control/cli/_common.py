@@ -5,6 +5,7 @@ module and nothing of the package's ``__init__``, so there is no import
 circle: ``adsc_control.cli`` imports the subcommands, never the reverse.
 """
 
+import argparse
 import errno
 import pathlib
 import sys
@@ -12,7 +13,8 @@ import tempfile
 import time
 
 __all__ = ['EXIT_OK', 'EXIT_NOT_CONVERGED', 'EXIT_USAGE', 'check_out',
-           'require_out', 'Stopwatch', 'say', 'use_agg', 'clock']
+           'require_out', 'Stopwatch', 'say', 'use_agg', 'clock', 'integer',
+           'case', 'add_where', 'client', 'close']
 
 #: Exit status of a command that did what it was asked.
 EXIT_OK = 0
@@ -117,3 +119,61 @@ def require_out(parser, out, argument='--out'):
     if message is not None:
         parser.error(message)
     return pathlib.Path(out)
+
+
+def integer(name, minimum):
+    """An argparse type: an integer of at least `minimum`."""
+    def parse(text):
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(
+                f"expected an integer >= {minimum}, got {text!r}")
+        return value
+    parse.__name__ = name
+    return parse
+
+
+def case(text):
+    """An argparse type: a paper case, 1, 2 or 3."""
+    if text.strip() not in ('1', '2', '3'):
+        raise argparse.ArgumentTypeError(
+            f"expected a paper case 1, 2 or 3, got {text!r}")
+    return int(text)
+
+
+def add_where(parser):
+    """--workers N or --scheduler ADDRESS: where the runs go."""
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument('--workers', type=integer('workers', 1),
+                       metavar='N', help="worker processes (default: one "
+                       "per core)")
+    where.add_argument('--scheduler', metavar='ADDRESS',
+                       help="run on the dask.distributed scheduler at "
+                            "ADDRESS (e.g. tcp://10.0.0.5:8786)")
+
+
+def client(parser, address):
+    """A dask.distributed client of the scheduler at `address`; a usage
+    error (exit 2) naming --scheduler when it cannot be had."""
+    try:
+        from distributed import Client
+    except ImportError:
+        parser.error("argument --scheduler: needs dask.distributed (pip "
+                     "install 'dask[distributed]')")
+    try:
+        return Client(address, timeout='10s')
+    except (OSError, ValueError, TypeError) as exc:
+        reason = str(exc).splitlines()[0].lower() if str(exc) else \
+            type(exc).__name__
+        parser.error(f"argument --scheduler: cannot connect to "
+                     f"{address!r} ({reason})")
+
+
+def close(client):
+    """Close a client of `client` (None: nothing)."""
+    if client is not None:
+        client.close()

@@ -31,26 +31,11 @@ UNITS = {1: ' (-)', 2: ' (rad)', 3: ' (deg)'}
 MAX_T_FINAL = 100.0
 
 
-def _integer(name, minimum):
-    def parse(text):
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer >= {minimum}, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"expected an integer >= {minimum}, got {text!r}")
-        return value
-    parse.__name__ = name
-    return parse
-
-
 def _scenario_count(text):
     """--scenarios: at least 1, at most what fits in memory."""
     from ..sweeps.limits import (ROW_BYTES, SCENARIO_BYTES,
                                 available_memory, size)
-    value = _integer('scenarios', 1)(text)
+    value = _common.integer('scenarios', 1)(text)
     each = ROW_BYTES + SCENARIO_BYTES
     free = available_memory()
     if free is not None and value * each > free:
@@ -74,13 +59,6 @@ def _seconds(text):
             f"200 000 right-hand-side evaluations ends the paper cases' "
             f"runs after 70 to 105 s")
     return value
-
-
-def _case(text):
-    if text.strip() not in ('1', '2', '3'):
-        raise argparse.ArgumentTypeError(
-            f"expected a paper case 1, 2 or 3, got {text!r}")
-    return int(text)
 
 
 DESCRIPTION = """\
@@ -114,24 +92,18 @@ def add_parser(subparsers):
         "in parallel; write a table (CSV, Parquet) and a figure",
         description=DESCRIPTION, epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--case', type=_case, default=1,
+    parser.add_argument('--case', type=_common.case, default=1,
                         metavar='K', help="paper case 1, 2 or 3 (default 1)")
     parser.add_argument('--scenarios', type=_scenario_count,
                         default=1000, metavar='N',
                         help="number of random scenarios (default 1000; "
                              "at most what the memory holds)")
-    parser.add_argument('--seed', type=_integer('seed', 0), default=0,
+    parser.add_argument('--seed', type=_common.integer('seed', 0), default=0,
                         help="seed of the scenarios (default 0)")
     parser.add_argument('--out', default='sweep', metavar='DIR',
                         help="output folder, created if missing (default: "
                              "./sweep)")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument('--workers', type=_integer('workers', 1),
-                       metavar='N', help="worker processes (default: one "
-                       "per core)")
-    where.add_argument('--scheduler', metavar='ADDRESS',
-                       help="run on the dask.distributed scheduler at "
-                            "ADDRESS (e.g. tcp://10.0.0.5:8786)")
+    _common.add_where(parser)
     parser.add_argument('--t-final', dest='t_final', type=_seconds,
                         metavar='SECONDS', help="horizon (default the "
                         "case's: 20 s for cases 1-2, 30 s for case 3; at "
@@ -144,26 +116,6 @@ def add_parser(subparsers):
     return parser
 
 
-def _client(parser, address):
-    try:
-        from distributed import Client
-    except ImportError:
-        parser.error("argument --scheduler: needs dask.distributed (pip "
-                     "install 'dask[distributed]')")
-    try:
-        return Client(address, timeout='10s')
-    except (OSError, ValueError, TypeError) as exc:
-        reason = str(exc).splitlines()[0].lower() if str(exc) else \
-            type(exc).__name__
-        parser.error(f"argument --scheduler: cannot connect to "
-                     f"{address!r} ({reason})")
-
-
-def _close(client):
-    if client is not None:
-        client.close()
-
-
 def run(args, stream=None):
     """Run ``adsc-control sweep`` for parsed `args`; return 0.
 
@@ -174,7 +126,7 @@ def run(args, stream=None):
     """
     parser = args.subparser
     _common.require_out(parser, args.out)
-    client = _client(parser, args.scheduler) if args.scheduler else None
+    client = _common.client(parser, args.scheduler) if args.scheduler else None
     _common.use_agg()
     from ..cases import paper_case
     from ..sweeps import SweepSizeError, random_faults, sweep
@@ -185,7 +137,7 @@ def run(args, stream=None):
         scenarios = random_faults(args.scenarios, seed=args.seed,
                                   t1=(0.0, min(15.0, 0.75 * case.t_final)))
     except SweepSizeError as exc:
-        _close(client)
+        _common.close(client)
         parser.error(f"argument --scenarios: {exc}")
     workers = os.cpu_count() if args.workers is None else args.workers
     where = (f"dask scheduler {args.scheduler}" if client else
@@ -201,7 +153,7 @@ def run(args, stream=None):
     except SweepSizeError as exc:
         parser.error(f"argument --scenarios: {exc}")
     finally:
-        _close(client)
+        _common.close(client)
     wall = watch.elapsed()
     table['rho_min'] = table['rho'] - table['rho_amp'].abs()
     out = os.path.abspath(args.out)

@@ -22,7 +22,7 @@ import math
 import os
 
 from . import _common
-from .sweep import _case, _client, _close, _integer, _seconds
+from .sweep import _seconds
 
 __all__ = ['add_parser', 'run', 'format_front']
 
@@ -97,12 +97,12 @@ def add_parser(subparsers):
         "the Pareto front",
         description=DESCRIPTION, epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument('--case', type=_case, default=1, metavar='K',
+    parser.add_argument('--case', type=_common.case, default=1, metavar='K',
                         help="paper case 1, 2 or 3 (default 1)")
-    parser.add_argument('--budget', type=_integer('budget', 1), default=500,
+    parser.add_argument('--budget', type=_common.integer('budget', 1), default=500,
                         metavar='N', help="number of trials, the paper's "
                         "design included (default 500)")
-    parser.add_argument('--seed', type=_integer('seed', 0), default=0,
+    parser.add_argument('--seed', type=_common.integer('seed', 0), default=0,
                         help="seed of the search (default 0)")
     parser.add_argument('--out', default='tune', metavar='DIR',
                         help="output folder, created if missing (default: "
@@ -123,13 +123,7 @@ def add_parser(subparsers):
     parser.add_argument('--t-final', dest='t_final', type=_seconds,
                         metavar='SECONDS', help="horizon (default the "
                         "case's: 20 s for cases 1-2, 30 s for case 3)")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument('--workers', type=_integer('workers', 1),
-                       metavar='N', help="worker processes (default: one "
-                       "per core)")
-    where.add_argument('--scheduler', metavar='ADDRESS',
-                       help="run on the dask.distributed scheduler at "
-                            "ADDRESS (e.g. tcp://10.0.0.5:8786)")
+    _common.add_where(parser)
     parser.add_argument('--engine', choices=ENGINES, default='numba',
                         help="simulation engine (default numba)")
     parser.add_argument('--tolerance', choices=('scipy', 'converged'),
@@ -225,7 +219,7 @@ def run(args, stream=None):
     case = paper_case(args.case) if args.t_final is None else \
         paper_case(args.case, t_final=args.t_final)
     space = None if args.space is None else dict(args.space)
-    client = _client(parser, args.scheduler) if args.scheduler else None
+    client = _common.client(parser, args.scheduler) if args.scheduler else None
     workers = os.cpu_count() if args.workers is None else args.workers
     where = (f"dask scheduler {args.scheduler}" if client else
              f"{workers} worker process{'es' if workers != 1 else ''}")
@@ -241,7 +235,7 @@ def run(args, stream=None):
     except (ValueError, TypeError) as exc:
         parser.error(str(exc))
     finally:
-        _close(client)
+        _common.close(client)
     out = os.path.abspath(args.out)
     table.to_csv(os.path.join(out, 'tune.csv'))
     with open(os.path.join(out, 'tune.json'), 'w') as f:

@@ -132,8 +132,9 @@ def _memory(target, jobs, keep):
                      keep)
 
 
-def _executor(executor):
-    """(executor, owned): a pool of our own for None or a count."""
+def own_executor(executor):
+    """(executor, owned): a pool of our own for None or a count (one
+    process per core for None), else `executor` itself, checked."""
     if executor is None:
         cpus = os.cpu_count()
         return cf.ProcessPoolExecutor(1 if cpus is None else cpus), True
@@ -344,7 +345,7 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         columns.append(cols)
     options['windows'] = _windows(target, jobs, options['windows'])
     _memory(target, jobs, options['keep'])
-    pool, owned = _executor(executor)
+    pool, owned = own_executor(executor)
     try:
         size = _chunksize(chunksize, len(jobs), workers(pool))
         token, payload, sent = _payload(target, blocks, pool)
