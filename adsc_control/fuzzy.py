@@ -224,6 +224,22 @@ class _Grid:
 _DOT_LIMIT = 4096
 
 
+def theta_rate(xi, S, theta, theta0, gain, eta):
+    """The adaptive law (16)/(30)/(42) for any regressor `xi`:
+    dθ̂_i/dt = Φ_i ξ_i S_i - η_i Φ_i (θ̂_i - θ̂_i^0), Φ_i = `gain` (a scalar,
+    Φ_i = gain I, or a matrix). The approximators of this module and of
+    `adsc_control.rbf` share it."""
+    if np.ndim(gain) == 0:                          # Φ_i = gain I
+        # summed in the kernel's order: the engines round alike
+        leak = gain * eta
+        drive = xi * (gain * S)
+        drive -= leak * theta
+        drive += leak * theta0
+        return drive
+    # einsum, not BLAS: the hot path must not depend on BLAS threads
+    return np.einsum('ij,j->i', gain, xi * S - eta * (theta - theta0))
+
+
 class _Approximator:
     """An approximator's structure and its callbacks (picklable methods).
 
@@ -242,16 +258,8 @@ class _Approximator:
         """dθ̂_i/dt = Φ_i ξ_i S_i - η_i Φ_i (θ̂_i - θ̂_i^0)   (16)/(30)/(42)."""
         Phi_key, eta_key, theta0_key = self.keys
         gain, eta = params[Phi_key], params[eta_key]
-        xi, S, theta0 = self.xi(u), u[self.nx], params[theta0_key]
-        if not isinstance(gain, np.ndarray):        # Φ_i = gain I
-            # summed in the kernel's order: the engines round alike
-            leak = gain * eta
-            drive = xi * (gain * S)
-            drive -= leak * theta
-            drive += leak * theta0
-            return drive
-        # einsum, not BLAS: the hot path must not depend on BLAS threads
-        return np.einsum('ij,j->i', gain, xi * S - eta * (theta - theta0))
+        return theta_rate(self.xi(u), u[self.nx], theta, params[theta0_key],
+                          gain, eta)
 
     def output(self, t, theta, u, params):
         """f̂_i = θ̂_iᵀ ξ_i(x̄_i)   (5)."""
@@ -387,16 +395,24 @@ def _approx_kernel_update(t, theta, u, p, c, w, dtheta):
     """dθ̂_i/dt = Φ_i ξ_i S_i - η_i Φ_i (θ̂_i - θ̂_i^0)   (16)/(30)."""
     nx, m, M = int(p[0]), int(p[1]), int(p[2])
     xi = w[nx * m:nx * m + M]
-    S, eta = u[nx], p[4]
     theta0 = p[9 + m:9 + m + M]
     gain = p[9 + m + M:]
-    if p[3] == 0.0:                 # Φ_i = g I, summed as `update` does
+    v = w[nx * m + M + M // m:nx * m + 2 * M + M // m]
+    _kernel_theta_rate(xi, u[nx], p[4], theta, theta0, gain, p[3] != 0.0, v,
+                       dtheta)
+
+
+def _kernel_theta_rate(xi, S, eta, theta, theta0, gain, matrix, v, dtheta):
+    """`theta_rate` in a kernel: Φ_i = gain[0] I (summed as `theta_rate`
+    sums), or with `matrix` the M x M matrix `gain` (row-major; `v`
+    scratch of size M)."""
+    M = dtheta.size
+    if not matrix:
         g = gain[0]
         drive, leak = g * S, g * eta
         for k in range(M):
             dtheta[k] = xi[k] * drive - leak * theta[k] + leak * theta0[k]
-    else:                                     # Φ_i an M x M matrix
-        v = w[nx * m + M + M // m:nx * m + 2 * M + M // m]
+    else:
         for k in range(M):
             v[k] = xi[k] * S - eta * (theta[k] - theta0[k])
         for k in range(M):

@@ -38,6 +38,7 @@ import numpy as np
 from ._validate import finite_float, positive_float, spd_gain
 from .blocks import (Block, Kernel, Memo, fhat_name, param_name,
                      surface_name, theta_name, x_name)
+from .fuzzy import _kernel_theta_rate, theta_rate
 
 __all__ = ['RBFBasis', 'rbf_approximator', 'rbf_approximators',
            'grid_centers', 'case1_with_rbf']
@@ -271,14 +272,8 @@ class _Network:
         """dθ̂_i/dt = Φ_i S_i(x̄_i) S_i - η_i Φ_i (θ̂_i - θ̂_i^0)."""
         Phi_key, eta_key, theta0_key = self.keys
         gain, eta = params[Phi_key], params[eta_key]
-        s, S, theta0 = self.regressor(u), u[self.nx], params[theta0_key]
-        if np.ndim(gain) == 0:                  # Φ_i = gain I
-            leak = gain * eta                   # in the kernel's order
-            drive = s * (gain * S)
-            drive -= leak * theta
-            drive += leak * theta0
-            return drive
-        return np.einsum('ij,j->i', gain, s * S - eta * (theta - theta0))
+        return theta_rate(self.regressor(u), u[self.nx], theta,
+                          params[theta0_key], gain, eta)
 
     def output(self, t, theta, u, params):
         """f̂_i = θ̂_iᵀ S_i(x̄_i)."""
@@ -335,24 +330,10 @@ def _rbf_kernel_update(t, theta, u, p, c, w, dtheta):
     """dθ̂_i/dt = Φ_i S_i(x̄_i) S_i - η_i Φ_i (θ̂_i - θ̂_i^0)."""
     nx, N = int(p[0]), int(p[1])
     t0 = 5 + 2 * nx + N * nx + N
-    s = w[:N]
-    S, eta = u[nx], p[4]
     theta0 = p[t0:t0 + N]
     gain = p[t0 + N:]
-    if p[3] == 0.0:                     # Φ_i = g I, summed as `update`
-        g = gain[0]
-        drive, leak = g * S, g * eta
-        for k in range(N):
-            dtheta[k] = s[k] * drive - leak * theta[k] + leak * theta0[k]
-    else:                               # Φ_i an N x N matrix
-        v = w[N:2 * N]
-        for k in range(N):
-            v[k] = s[k] * S - eta * (theta[k] - theta0[k])
-        for k in range(N):
-            acc = 0.0
-            for j in range(N):
-                acc += gain[k * N + j] * v[j]
-            dtheta[k] = acc
+    _kernel_theta_rate(w[:N], u[nx], p[4], theta, theta0, gain, p[3] != 0.0,
+                       w[N:2 * N], dtheta)
 
 
 def _rbf_pack(params, *, basis, keys):

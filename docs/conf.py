@@ -52,6 +52,9 @@ nb_execution_raise_on_error = True
 nb_execution_show_tb = True
 nb_execution_in_temp = False
 nb_merge_streams = True
+# no widget manager from a CDN (the pages work offline): a widget output
+# shows its static fallback (text, or the image the notebook displays)
+nb_ipywidgets_js = {}
 # the test suite builds from a copy of docs/ whose notebooks it executed
 # already (tests/conftest.py): they are rendered as they are
 if os.environ.get('ADSC_DOCS_NOTEBOOKS_EXECUTED'):

@@ -276,8 +276,10 @@ STATES = [[0.3, -0.7, 0.2, 1.5], [1e3, -1e3, 0.5, 2.0],
 def test_kernel_equals_callbacks_pointwise(compiled, normalize, matrix):
     output, update = rbf._rbf_kernel_output, rbf._rbf_kernel_update
     if compiled:
-        numba = pytest.importorskip('numba')
-        output, update = numba.njit(output), numba.njit(update)
+        pytest.importorskip('numba')
+        # as the engine compiles a kernel: with the helpers it calls
+        from adsc_control.engines.compiler import _jit
+        output, update = _jit(output, cache=False), _jit(update, cache=False)
     n = 2 if matrix else 3          # N = 25 or 125 weights
     N = 5 ** n
     Phi = (40.0 * np.eye(N) + np.eye(N, k=1) + np.eye(N, k=-1)) if matrix \
