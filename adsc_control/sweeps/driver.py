@@ -287,9 +287,10 @@ def sweep(case, scenarios, *, engine='numba', executor=None, progress=True,
         ``message``, ``evaluations``, ``wall_time_s`` and
         ``cpu_time_s`` (of the run: its `simulate` call, in the process
         that ran it; the CPU time is the fairer measure on a loaded
-        machine). With `keep`, also
-        a Dataset of the kept outputs over (scenario, time), NaN after a
-        failed run stops.
+        machine). ``frame.attrs['timing']`` holds ``compile_s`` and
+        ``run_s``: the seconds of the warm-up and of the runs, as their
+        progress bars show them. With `keep`, also a Dataset of the kept
+        outputs over (scenario, time), NaN after a failed run stops.
 
     Raises
     ------
