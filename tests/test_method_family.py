@@ -436,3 +436,19 @@ def test_barrier_crossed_fails_loudly():
     with pytest.raises(ac.SimulationError):
         ac.simulate(loop, case.timepts(), case.initial_state,
                     engine='numba', solve_ivp_kwargs=CONVERGED)
+
+
+@pytest.mark.parametrize("overrides, key, values", [
+    (dict(direction='unknown'), 'gamma_zeta', (0.5, 2.0)),
+    (dict(output_bound=1.5), 'k_b', (1.5, 3.0))])
+def test_sweep_takes_a_variant_case_and_sweeps_its_parameters(
+        overrides, key, values):
+    """A variant's case sweeps as any case: each scenario's run is the
+    direct converged run with the same parameter value."""
+    case = ac.paper_case(1, t_final=1.0, **overrides)
+    table = ac.sweep(case, [{key: v} for v in values],
+                     executor=ac.SerialExecutor(), progress=False)
+    direct = [case.simulate(params={key: v}) for v in values]
+    assert list(table['success']) == [True, True]
+    assert list(table['evaluations']) == [r.rhs_evaluations for r in direct]
+    assert direct[0].rhs_evaluations != direct[1].rhs_evaluations
