@@ -359,6 +359,27 @@ def _choice(name, value, allowed):
     return value
 
 
+
+def ball_radii(theta_max, theta0, approximate):
+    """The radii of the θ̂_i balls, one per step (None: no ball), checked:
+    positive and beyond |θ̂_i(0)| (the estimate starts inside)."""
+    n = len(approximate)
+    if theta_max is None:
+        return (None,) * n
+    radii = []
+    for i, r in enumerate(sequence("theta_max", theta_max, n)):
+        if r is None or not approximate[i]:
+            radii.append(None)
+            continue
+        r = positive_float(f"theta_max[{i}]", r)
+        norm = float(np.linalg.norm(theta0[i]))
+        if norm >= r:
+            raise ValueError(f"theta_max[{i}] must exceed |theta0[{i}]| = "
+                             f"{norm:.6g} (the estimate starts inside the "
+                             f"ball); got {r!r}")
+        radii.append(r)
+    return tuple(radii)
+
 def _options(n, delta0, theta0, approximate, delta_bounds, theta_max,
              proj_eps, u_limits, t_limits, adaptation, direction,
              gamma_zeta, zeta0, output_bound):
@@ -397,23 +418,7 @@ def _options(n, delta0, theta0, approximate, delta_bounds, theta_max,
         raise ValueError(f"u_limits={u_limits!r} does not combine with "
                          f"{what}: the auxiliary system is not part of "
                          f"that design (not covered)")
-    if theta_max is None:
-        radii = (None,) * n
-    else:
-        radii = []
-        for i, r in enumerate(sequence("theta_max", theta_max, n)):
-            if r is None or not approximate[i]:
-                radii.append(None)
-                continue
-            r = positive_float(f"theta_max[{i}]", r)
-            norm = float(np.linalg.norm(theta0[i]))
-            if norm >= r:
-                raise ValueError(f"theta_max[{i}] must exceed "
-                                 f"|theta0[{i}]| = {norm:.6g} (the "
-                                 f"estimate starts inside the ball); got "
-                                 f"{r!r}")
-            radii.append(r)
-        radii = tuple(radii)
+    radii = ball_radii(theta_max, theta0, approximate)
     return dict(delta_bounds=delta_bounds, theta_max=radii,
                 proj_eps=proj_eps, u_limits=u_limits, t_limits=t_limits,
                 adaptation=adaptation, direction=direction,

@@ -55,11 +55,10 @@ same objects by their former names). Both have numba kernels.
 
 import dataclasses
 
-import numpy as np
-
-from .._validate import finite_float, positive_float, sequence
+from .._validate import finite_float, positive_float
 from ..fuzzy import FuzzyBasis, fuzzy_approximator, project_ball  # noqa: F401
 from ..closed_loop import adsc_approximators
+from ..design import ball_radii
 from ..controller import adsc_controller, project_interval
 from ._common import require_design
 from ._variants import deprecated
@@ -185,7 +184,6 @@ def projection_options(design, delta_min=None, delta_max=None,
     ((20.0, 20.0, 20.0), True)
     """
     design = require_design(design)
-    n = design.n
     if (delta_min is None) != (delta_max is None):
         raise ValueError(f"delta_min and delta_max go together; got "
                          f"delta_min={delta_min!r}, delta_max={delta_max!r}")
@@ -202,24 +200,7 @@ def projection_options(design, delta_min=None, delta_max=None,
                              f"design's delta0 = {design.delta0!r} (the "
                              f"initial estimate); got [{delta_min!r}, "
                              f"{delta_max!r}]")
-    if theta_max is None:
-        radii = (None,) * n
-    else:
-        radii = sequence("theta_max", theta_max, n)
-        checked = []
-        for i, r in enumerate(radii, start=1):
-            if r is None or not design.approximate[i - 1]:
-                checked.append(None)
-                continue
-            r = positive_float(f"theta_max[{i - 1}]", r)
-            norm = float(np.linalg.norm(design.theta0[i - 1]))
-            if norm >= r:
-                raise ValueError(f"theta_max[{i - 1}] must exceed "
-                                 f"|theta0[{i - 1}]| = {norm:.6g} (the "
-                                 f"estimate starts inside the ball); got "
-                                 f"{r!r}")
-            checked.append(r)
-        radii = tuple(checked)
+    radii = ball_radii(theta_max, design.theta0, design.approximate)
     return ProjectionOptions(delta_min=delta_min, delta_max=delta_max,
                              theta_max=radii, eps=eps)
 
