@@ -143,9 +143,8 @@ class _Law:
 # p = [n, where f̂_1..f̂_n sit in u (-1: none), c_1..c_n, ε_1..ε_(n-1),
 #      τ_2..τ_n, μ, ϑ, π, b0];  w = [S_1..S_n, ψ_2d..ψ_nd, α_n]
 
-def _controller_kernel_output(t, x, u, p, c, w, y):
-    """S_1..S_n, ψ_2d..ψ_nd, α_n, u = -δ̂ α_n / b0 (41), δ̂."""
-    n = int(p[0])
+def _controller_output(n, x, u, p, w, y):
+    """S_1..S_n, ψ_2d..ψ_nd, α_n, u = -δ̂ α_n / b0 (41), δ̂, for order n."""
     at, gain = p[1:1 + n], p[1 + n:1 + 2 * n]
     eps, tau = p[1 + 2 * n:3 * n], p[3 * n:4 * n - 1]
     mu, vt, b0 = p[4 * n - 1], p[4 * n], p[4 * n + 2]
@@ -177,10 +176,32 @@ def _controller_kernel_output(t, x, u, p, c, w, y):
     y[2 * n + 1] = dh
 
 
-def _controller_kernel_update(t, x, u, p, c, w, dx):
+def _controller_update(n, x, p, w, dx):
     """dδ̂/dt = S_n α_n - π_n δ̂   (43); S_n, α_n from the output."""
-    n = int(p[0])
     dx[0] = w[n - 1] * w[2 * n - 1] - p[4 * n + 1] * x[0]
+
+
+_ORDERS = {}
+
+
+def _order_kernels(n):
+    """``(output, update)``: the controller's kernel for order n, with n a
+    constant of the compiled code (numba unrolls the steps' loop; see
+    `adsc_control.fuzzy._shaped_kernels`). The generated code calls them
+    ``controller_kernel_output_<n>`` and ``controller_kernel_update_<n>``.
+    """
+    pair = _ORDERS.get(n)
+    if pair is None:
+        def output(t, x, u, p, c, w, y):
+            _controller_output(n, x, u, p, w, y)
+
+        def update(t, x, u, p, c, w, dx):
+            _controller_update(n, x, p, w, dx)
+
+        for fn, what in ((output, 'output'), (update, 'update')):
+            fn.__name__ = f'_controller_kernel_{what}_{n}'
+        pair = _ORDERS[n] = (output, update)
+    return pair
 
 
 def _controller_pack(params, *, n, fhat_at, keys):
@@ -280,8 +301,7 @@ def adsc_controller(design, **kwargs):
     kwargs['params'] = {**own, **kwargs.get('params', {})}
     return Block(law.update, law.output, feedthrough=True,
                  validate=partial(check_law_params, n=n),
-                 kernel=Kernel(_controller_kernel_output,
-                               _controller_kernel_update,
+                 kernel=Kernel(*_order_kernels(n),
                                partial(_controller_pack, **static),
                                scratch=partial(_controller_scratch, n=n)),
                  **kwargs)

@@ -276,9 +276,8 @@ class _Approximator:
 # w = [memberships of x_1..x_(n_x) (n_x*m), ξ_i (M), a spare (M/m),
 #      Φ_i's operand (M, if matrix)]
 
-def _kernel_row(x, p, row):
+def _kernel_row(x, p, row, m):
     """Normalized memberships of one input at x (as `_Grid.row`)."""
-    m = int(p[1])
     centers = p[9:9 + m]
     if x != x:
         for k in range(m):
@@ -305,15 +304,14 @@ def _kernel_row(x, p, row):
         row[k] = row[k] / total
 
 
-def _kernel_row_shared(x, p, row, z):
+def _kernel_row_shared(x, p, row, z, m):
     """`_kernel_row`, through the memo z that the approximators of one
     grid share: z[0] counts the rows stored, then (x, row) entries, the
     oldest replaced first. A row depends on x and the grid alone, so a
     stored row of an equal x is the row (a NaN x never matches)."""
     if z.size == 0:
-        _kernel_row(x, p, row)
+        _kernel_row(x, p, row, m)
         return
-    m = row.size
     stride = m + 1
     room = (z.size - 1) // stride
     n = int(z[0])
@@ -323,7 +321,7 @@ def _kernel_row_shared(x, p, row, z):
             for k in range(m):
                 row[k] = z[b + 1 + k]
             return
-    _kernel_row(x, p, row)
+    _kernel_row(x, p, row, m)
     if room > 0:
         b = 1 + (n % room) * stride
         z[b] = x
@@ -346,30 +344,17 @@ def _kernel_dot(a, b):
     return (s0 + s1) + (s2 + s3)
 
 
-def _kernel_kron(src, size, row, dst):
-    """dst[a m + b] = src[a] row[b], a < size: one more factor of ξ."""
-    m = row.size
-    for a in range(size):
-        h = src[a]
-        for b in range(m):
-            dst[a * m + b] = h * row[b]
-
-
-def _approx_kernel_output(t, theta, u, p, c, w, y):
-    """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5); ξ_i stays in w for the update."""
-    _approx_kernel_output_shared(t, theta, u, p, c, w, y, w[:0])
-
-
-def _approx_kernel_output_shared(t, theta, u, p, c, w, y, z):
-    """`_approx_kernel_output`, the memberships read from and kept in z,
+def _approx_output(nx, m, theta, u, p, w, y, z):
+    """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5) for n_x inputs and m centres; ξ_i stays
+    in w for the update; the memberships are read from and kept in z,
     which the approximators of this grid share (`Kernel.shared`; size 0:
     none)."""
-    nx, m, M = int(p[0]), int(p[1]), int(p[2])
+    M = m ** nx
     rows = w[:nx * m]                   # row j: the memberships of x_(j+1)
     xi = w[nx * m:nx * m + M]
     spare = w[nx * m + M:nx * m + M + M // m]
     for j in range(nx):
-        _kernel_row_shared(u[j], p, rows[j * m:(j + 1) * m], z)
+        _kernel_row_shared(u[j], p, rows[j * m:(j + 1) * m], z, m)
     # ξ_i = kron(row_1, ..., row_(n_x)), one factor at a time from [1];
     # the partial products alternate between spare and xi so that the
     # last lands in xi, and θ̂ᵀξ is summed while that one is formed
@@ -378,7 +363,11 @@ def _approx_kernel_output_shared(t, theta, u, p, c, w, y, z):
     size = 1
     for j in range(nx - 1):
         dst = spare if (nx - 1 - j) % 2 else xi
-        _kernel_kron(src, size, rows[j * m:(j + 1) * m], dst)
+        row = rows[j * m:(j + 1) * m]
+        for a in range(size):           # dst[a m + b] = src[a] row[b]
+            h = src[a]
+            for b in range(m):
+                dst[a * m + b] = h * row[b]
         src, size = dst, size * m
     last = rows[(nx - 1) * m:]
     total = 0.0
@@ -391,15 +380,47 @@ def _approx_kernel_output_shared(t, theta, u, p, c, w, y, z):
     y[0] = total
 
 
-def _approx_kernel_update(t, theta, u, p, c, w, dtheta):
+def _approx_update(nx, m, theta, u, p, w, dtheta):
     """dθ̂_i/dt = Φ_i ξ_i S_i - η_i Φ_i (θ̂_i - θ̂_i^0)   (16)/(30)."""
-    nx, m, M = int(p[0]), int(p[1]), int(p[2])
+    M = m ** nx
     xi = w[nx * m:nx * m + M]
     theta0 = p[9 + m:9 + m + M]
     gain = p[9 + m + M:]
     v = w[nx * m + M + M // m:nx * m + 2 * M + M // m]
     _kernel_theta_rate(xi, u[nx], p[4], theta, theta0, gain, p[3] != 0.0, v,
                        dtheta)
+
+
+def _approx_kernel_output(t, theta, u, p, c, w, y):
+    """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5), any grid (n_x and m read from p)."""
+    _approx_output(int(p[0]), int(p[1]), theta, u, p, w, y, w[:0])
+
+
+_SHAPES = {}
+
+
+def _shaped_kernels(nx, m):
+    """The approximator's kernel for n_x inputs and m centres.
+
+    ``(output, update)``: `_approx_output` and `_approx_update` with n_x
+    and m constants of the compiled code, so that numba sizes and unrolls
+    their loops (what that saves per right-hand-side evaluation:
+    ``benchmarks/bench_engines.py``, item 1b). The generated code calls them ``approx_kernel_output_<n_x>x<m>``
+    and ``approx_kernel_update_<n_x>x<m>``; one pair per shape, so numba
+    caches each once.
+    """
+    pair = _SHAPES.get((nx, m))
+    if pair is None:
+        def output(t, theta, u, p, c, w, y, z):
+            _approx_output(nx, m, theta, u, p, w, y, z)
+
+        def update(t, theta, u, p, c, w, dtheta):
+            _approx_update(nx, m, theta, u, p, w, dtheta)
+
+        for fn, what in ((output, 'output'), (update, 'update')):
+            fn.__name__ = f'_approx_kernel_{what}_{nx}x{m}'
+        pair = _SHAPES[(nx, m)] = (output, update)
+    return pair
 
 
 def _kernel_theta_rate(xi, S, eta, theta, theta0, gain, matrix, v, dtheta):
@@ -536,8 +557,7 @@ def fuzzy_approximator(basis, Phi, eta, theta0, *, step=None,
     return Block(law.update, law.output,
                  feedthrough=kwargs['inputs'][:nx],   # f̂_i: x̄_i, not S_i
                  validate=partial(_approx_validate, keys=keys, size=size),
-                 kernel=Kernel(_approx_kernel_output_shared,
-                               _approx_kernel_update,
+                 kernel=Kernel(*_shaped_kernels(nx, basis.centers.size),
                                partial(_approx_pack, **static),
                                scratch=partial(_approx_scratch, keys=keys,
                                                nx=nx, m=basis.centers.size,

@@ -73,8 +73,8 @@ def test_shared_memberships_are_the_memberships(room):
     xs += xs[::-1]                                # repeats, hit and miss
     for x in xs:
         want, got = np.empty(m), np.empty(m)
-        fuzzy._kernel_row(x, p, want)
-        fuzzy._kernel_row_shared(x, p, got, z)
+        fuzzy._kernel_row(x, p, want, m)
+        fuzzy._kernel_row_shared(x, p, got, z, m)
         np.testing.assert_array_equal(got, want)
         if room:
             assert int(z[0]) <= len(xs)

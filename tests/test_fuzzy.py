@@ -259,3 +259,46 @@ def test_projected_kernels_pointwise(projected_loop):
         np.testing.assert_allclose(compiled.output(t, x),
                                    fast.output(t, x, []), rtol=1e-9,
                                    atol=1e-12)
+
+
+@pytest.mark.parametrize("n_inputs, centers", [
+    (1, [-1.0, 0.5, 2.0]), (2, CENTERS), (3, [-3.0, -1.0, 1.0, 3.0]),
+    (4, [-2.0, 0.0, 2.0])])
+@pytest.mark.parametrize("matrix", [False, True])
+def test_shaped_kernels_against_definition(n_inputs, centers, matrix):
+    """The kernel compiled for one grid shape (n_x and m constants of the
+    code) gives the definition (3)-(5) and the law (16), memo or none,
+    far outside the universe too; one kernel pair per shape."""
+    pytest.importorskip('numba')
+    from adsc_control import fuzzy
+    from adsc_control.engines.compiler import _jit
+    basis = FuzzyBasis(centers, 1.2, n_inputs)
+    M, m = basis.size, len(centers)
+    rng = np.random.default_rng(n_inputs)
+    A = rng.normal(size=(M, M))
+    Phi = A @ A.T + M * np.eye(M) if matrix else 3.0
+    theta0 = rng.normal(size=M)
+    approx = fuzzy_approximator(basis, Phi, 0.05, theta0)
+    kern = approx.kernel
+    assert (kern.output, kern.update) == fuzzy._shaped_kernels(n_inputs, m)
+    assert kern.output.__name__ == f'_approx_kernel_output_{n_inputs}x{m}'
+    output, update = (_jit(f, False, nrt=False)
+                      for f in (kern.output, kern.update))
+    p = np.asarray(kern.pack(approx.params), dtype=float)
+    w = np.zeros(kern.scratch(approx.params))
+    for k, z in enumerate([np.zeros(0), np.zeros(kern.shared[1])] * 3):
+        scale = 1e3 if k >= 4 else 2.0
+        theta = rng.normal(size=M)
+        x = rng.normal(scale=scale, size=n_inputs)
+        S = rng.normal()
+        u = np.concatenate((x, [S]))
+        y, dtheta = np.empty(1), np.empty(M)
+        output(0.0, theta, u, p, np.zeros(0), w, y, z)
+        update(0.0, theta, u, p, np.zeros(0), w, dtheta)
+        xi = basis_by_definition(x, centers, 1.2) if scale < 10 else \
+            basis(x)
+        gain = Phi * np.eye(M) if not matrix else Phi
+        np.testing.assert_allclose(y, [theta @ xi], rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(
+            dtheta, gain @ (xi * S - 0.05 * (theta - theta0)), rtol=1e-10,
+            atol=1e-12 * np.abs(gain).max())
