@@ -30,13 +30,15 @@ import copyreg
 import dataclasses
 import math
 import numbers
+import sys
 import threading
 
 import numpy as np
 
 import control
 
-__all__ = ['Block', 'BlockInfo', 'block_info', 'Kernel', 'Memo',
+__all__ = ['Block', 'BlockInfo', 'block_info', 'Kernel', 'KernelFamily',
+           'Memo',
            'x_name', 'surface_name', 'virtual_name', 'filtered_name',
            'fhat_name', 'f_name', 'theta_name', 'param_name',
            'reference_derivative_name', 'filtered_rate_name',
@@ -201,6 +203,62 @@ class Kernel:
     scratch: object = 0
     key: str = ''
     shared: object = None
+
+
+class KernelFamily:
+    """Kernels made for one shape at a time, named in their module.
+
+    ``family(*shape)`` returns the kernel functions that ``make(*shape)``
+    builds (closures whose sizes are constants of the compiled code), made
+    once per shape. Each is named ``<prefix>_<what>_<shape>`` (shape
+    ``3x5``) and bound under that name in `module`, whose ``__getattr__``
+    is `lookup`: pickle (a sweep's worker processes) and numba's disk
+    cache find them by name, and the generated code calls them by it.
+
+    Parameters
+    ----------
+    module : str
+        The defining module's ``__name__``.
+    prefix : str
+        Start of the names (``'_approx_kernel'``).
+    make : callable
+        ``make(*shape) -> dict`` of ``what -> function`` (``'output'``,
+        ``'update'``); the functions are returned in that order.
+    """
+
+    def __init__(self, module, prefix, make):
+        self._module, self._prefix, self._make = module, prefix, make
+        self._made, self._lock = {}, threading.Lock()
+
+    def __call__(self, *shape):
+        shape = tuple(int(k) for k in shape)
+        with self._lock:
+            fns = self._made.get(shape)
+            if fns is None:
+                fns = self._make(*shape)
+                scope = sys.modules[self._module].__dict__
+                for what, fn in fns.items():
+                    fn.__name__ = fn.__qualname__ = self._name(what, shape)
+                    scope[fn.__name__] = fn
+                self._made[shape] = fns
+        return tuple(fns.values())
+
+    def _name(self, what, shape):
+        return f"{self._prefix}_{what}_{'x'.join(map(str, shape))}"
+
+    def lookup(self, name):
+        """The kernel called `name`, made on first use (for a module's
+        ``__getattr__``)."""
+        head, _, tag = name.rpartition('_')
+        parts = tag.split('x')
+        if head.startswith(self._prefix + '_') and all(
+                k.isdigit() for k in parts):
+            self(*parts)
+            scope = sys.modules[self._module].__dict__
+            if name in scope:
+                return scope[name]
+        raise AttributeError(f"module {self._module!r} has no attribute "
+                             f"{name!r}")
 
 
 class Block(control.NonlinearIOSystem):

@@ -4,8 +4,9 @@ import math
 from functools import partial
 
 from ._validate import finite_float, nonnegative_float, positive_float
-from .blocks import (Block, Kernel, Memo, aux_name, fhat_name, filtered_name,
-                     param_name, surface_name, virtual_name, x_name)
+from .blocks import (Block, Kernel, KernelFamily, Memo, aux_name, fhat_name,
+                     filtered_name, param_name, surface_name, virtual_name,
+                     x_name)
 from .design import ADSCDesign, check_law_params
 
 __all__ = ['adsc_controller', 'controller_signals', 'family_signals',
@@ -181,27 +182,22 @@ def _controller_update(n, x, p, w, dx):
     dx[0] = w[n - 1] * w[2 * n - 1] - p[4 * n + 1] * x[0]
 
 
-_ORDERS = {}
+def _make_order(n):
+    def output(t, x, u, p, c, w, y):
+        _controller_output(n, x, u, p, w, y)
+
+    def update(t, x, u, p, c, w, dx):
+        _controller_update(n, x, p, w, dx)
+
+    return {'output': output, 'update': update}
 
 
-def _order_kernels(n):
-    """``(output, update)``: the controller's kernel for order n, with n a
-    constant of the compiled code (numba unrolls the steps' loop; see
-    `adsc_control.fuzzy._shaped_kernels`). The generated code calls them
-    ``controller_kernel_output_<n>`` and ``controller_kernel_update_<n>``.
-    """
-    pair = _ORDERS.get(n)
-    if pair is None:
-        def output(t, x, u, p, c, w, y):
-            _controller_output(n, x, u, p, w, y)
-
-        def update(t, x, u, p, c, w, dx):
-            _controller_update(n, x, p, w, dx)
-
-        for fn, what in ((output, 'output'), (update, 'update')):
-            fn.__name__ = f'_controller_kernel_{what}_{n}'
-        pair = _ORDERS[n] = (output, update)
-    return pair
+#: ``_order_kernels(n) -> (output, update)``: the controller's kernel for
+#: order n, with n a constant of the compiled code (numba unrolls the
+#: steps' loop; see `adsc_control.fuzzy._shaped_kernels`), named
+#: ``_controller_kernel_output_<n>`` and ``_controller_kernel_update_<n>``.
+_order_kernels = KernelFamily(__name__, '_controller_kernel', _make_order)
+__getattr__ = _order_kernels.lookup
 
 
 def _controller_pack(params, *, n, fhat_at, keys):

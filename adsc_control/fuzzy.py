@@ -21,8 +21,8 @@ from functools import partial
 import numpy as np
 
 from ._validate import positive_float, spd_gain, vector
-from .blocks import (Block, Kernel, fhat_name, param_name, surface_name,
-                     theta_name, x_name)
+from .blocks import (Block, Kernel, KernelFamily, fhat_name, param_name,
+                     surface_name, theta_name, x_name)
 
 __all__ = ['FuzzyBasis', 'fuzzy_approximator', 'project_ball']
 
@@ -396,31 +396,25 @@ def _approx_kernel_output(t, theta, u, p, c, w, y):
     _approx_output(int(p[0]), int(p[1]), theta, u, p, w, y, w[:0])
 
 
-_SHAPES = {}
+def _make_shape(nx, m):
+    def output(t, theta, u, p, c, w, y, z):
+        _approx_output(nx, m, theta, u, p, w, y, z)
+
+    def update(t, theta, u, p, c, w, dtheta):
+        _approx_update(nx, m, theta, u, p, w, dtheta)
+
+    return {'output': output, 'update': update}
 
 
-def _shaped_kernels(nx, m):
-    """The approximator's kernel for n_x inputs and m centres.
-
-    ``(output, update)``: `_approx_output` and `_approx_update` with n_x
-    and m constants of the compiled code, so that numba sizes and unrolls
-    their loops (what that saves per right-hand-side evaluation:
-    ``benchmarks/bench_engines.py``, item 1b). The generated code calls them ``approx_kernel_output_<n_x>x<m>``
-    and ``approx_kernel_update_<n_x>x<m>``; one pair per shape, so numba
-    caches each once.
-    """
-    pair = _SHAPES.get((nx, m))
-    if pair is None:
-        def output(t, theta, u, p, c, w, y, z):
-            _approx_output(nx, m, theta, u, p, w, y, z)
-
-        def update(t, theta, u, p, c, w, dtheta):
-            _approx_update(nx, m, theta, u, p, w, dtheta)
-
-        for fn, what in ((output, 'output'), (update, 'update')):
-            fn.__name__ = f'_approx_kernel_{what}_{nx}x{m}'
-        pair = _SHAPES[(nx, m)] = (output, update)
-    return pair
+#: ``_shaped_kernels(nx, m) -> (output, update)``: the approximator's
+#: kernel for n_x inputs and m centres, `_approx_output` and
+#: `_approx_update` with n_x and m constants of the compiled code, so that
+#: numba sizes and unrolls their loops (what that saves per right-hand-side
+#: evaluation: ``benchmarks/bench_engines.py``, item 1b). They are named
+#: ``_approx_kernel_output_<n_x>x<m>`` and ``_approx_kernel_update_...``
+#: in this module.
+_shaped_kernels = KernelFamily(__name__, '_approx_kernel', _make_shape)
+__getattr__ = _shaped_kernels.lookup
 
 
 def _kernel_theta_rate(xi, S, eta, theta, theta0, gain, matrix, v, dtheta):

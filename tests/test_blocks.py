@@ -215,3 +215,40 @@ def test_rename_params():
         == 1.0
     with pytest.raises(ValueError, match="has such parameters already"):
         lock.rename_params({'t1': 't2'})
+
+
+@pytest.mark.parametrize("module, shape, names", [
+    ('adsc_control.fuzzy', (3, 5), ('_approx_kernel_output_3x5',
+                                    '_approx_kernel_update_3x5')),
+    ('adsc_control.controller', (4,), ('_controller_kernel_output_4',
+                                       '_controller_kernel_update_4')),
+])
+def test_kernel_family_names_and_pickles(module, shape, names):
+    """A shape's kernels are made once, bound in their module under their
+    names, and pickle by name, into a fresh process too."""
+    import importlib
+    import subprocess
+    import sys
+    mod = importlib.import_module(module)
+    family = {'adsc_control.fuzzy': '_shaped_kernels',
+              'adsc_control.controller': '_order_kernels'}[module]
+    fns = getattr(mod, family)(*shape)
+    assert fns == getattr(mod, family)(*shape)
+    assert tuple(f.__name__ for f in fns) == names
+    for fn, name in zip(fns, names):
+        assert getattr(mod, name) is fn and fn.__qualname__ == name
+        assert pickle.loads(pickle.dumps(fn)) is fn
+    code = ("import pickle, sys; fn = pickle.loads(sys.stdin.buffer.read()); "
+            "print(fn.__module__, fn.__name__)")
+    done = subprocess.run([sys.executable, '-c', code], check=True,
+                          input=pickle.dumps(fns[1]), capture_output=True)
+    assert done.stdout.decode().split() == [module, names[1]]
+
+
+@pytest.mark.parametrize("name", ['_approx_kernel_bogus_3x5',
+                                  '_approx_kernel_output_3y5',
+                                  '_approx_kernel_output_', 'nothing'])
+def test_kernel_family_unknown_name(name):
+    from adsc_control import fuzzy
+    with pytest.raises(AttributeError, match=f"has no attribute '{name}'"):
+        getattr(fuzzy, name)
