@@ -73,6 +73,33 @@ class SimulationResponse(control.TimeResponseData):
         self.rhs_evaluations = rhs_evaluations
         self.steps = steps
 
+    @classmethod
+    def of_rows(cls, time, Y, X, labels, **kwargs):
+        """The response of a run's rows `Y`, `X` (by time), not copied.
+
+        `control.TimeResponseData` copies the arrays it is given and checks
+        the labels one by one (a cost that grows with the signals). It is
+        built here on no time points (the counts of signals, which it
+        derives from the arrays' first dimension, are those of the full
+        arrays) and without labels; then its documented ``t``, ``y``, ``x``
+        become the run's arrays (``y`` is ``Y.T``) and its labels
+        `labels` = (outputs, states), lists python-control checked when
+        it named the signals. The result is the response the constructor
+        builds from copies (tests/test_simulation_fixed_cost.py compares
+        them attribute by attribute, so a python-control that derives
+        more from its data fails there).
+        """
+        out = cls(time[:0], Y[:0].T, X[:0].T, None, issiso=False,
+                  input_labels=[], **kwargs)
+        out._hold(np.atleast_1d(time), Y.T, X.T, labels)
+        return out
+
+    def _hold(self, time, outputs, states, labels):
+        self.t, self.y, self.x = time, outputs, states
+        # the labels python-control would keep (None for no signals)
+        self.output_labels = list(labels[0]) or None
+        self.state_labels = list(labels[1]) or None
+
     def plot(self, *args, signals=None, **kwargs):
         """Plot some outputs against time with `control.time_response_plot`.
 
@@ -102,6 +129,9 @@ class SimulationResponse(control.TimeResponseData):
 # -- argument checks ----------------------------------------------------------
 
 def _real_array(name, value):
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        # as below, without the tests
+        return value.copy() if value.ndim == 1 else value.reshape(-1).copy()
     array = np.asarray(value)
     if np.iscomplexobj(array):
         raise TypeError(f"{name} must be real; got complex values")
@@ -145,10 +175,21 @@ def _check_options(state_bound, max_evaluations, engine):
 
 def param_keys(sys):
     """Every parameter key the blocks of `sys` read (a sorted tuple)."""
+    return tuple(sorted(_param_keys(sys)))
+
+
+def _param_keys(sys):
+    """The keys of `param_keys`, as a set: those of `sys` and of its leaf
+    blocks (found as `leaves` finds them, their params not merged)."""
     keys = set(sys.params)
-    for leaf, _ in leaves(sys):
-        keys.update(leaf.params)
-    return tuple(sorted(keys))
+    stack = [sys]
+    while stack:
+        s = stack.pop()
+        if isinstance(s, control.InterconnectedSystem):
+            stack.extend(s.syslist)
+        else:
+            keys.update(s.params)
+    return keys
 
 
 def check_param_keys(sys, params, what="params"):
@@ -171,10 +212,11 @@ def check_param_keys(sys, params, what="params"):
         return
     if not isinstance(params, dict):
         raise TypeError(f"{what} must be a dict; got {params!r}")
-    valid = param_keys(sys)
-    unknown = [k for k in params if k not in valid]
+    known = _param_keys(sys)
+    unknown = [k for k in params if k not in known]
     if not unknown:
         return
+    valid = tuple(sorted(known))
     parts = []
     for key in unknown:
         lower = {v.lower(): v for v in valid}
@@ -206,8 +248,9 @@ def _normalised(params):
     return out
 
 
-#: Largest result `simulate` allocates, in bytes (outputs and states at
-#: every output time, and the response's copy of them).
+#: Largest result `simulate` allocates, in bytes: the outputs and states
+#: at every output time, counted twice (room for one copy of them; the
+#: response itself keeps the engine's arrays, uncopied).
 MAX_RESULT_BYTES = 4 * 2 ** 30
 
 
@@ -225,23 +268,39 @@ def _check_memory(sys, points):
 
 # -- events and resets, collected through nested interconnections -----------
 
-def _events(diagram, leaf_params, T0, T1, extra):
-    """Sorted breakpoints inside (T0, T1] and the resets per time."""
-    times, resets = set(), {}
+def _block_events(diagram, leaf_params):
+    """The Block leaves' event times (a tuple, without repeats) and
+    resets ((time, leaf index, fn), in leaf order), times resolved from
+    their parameters."""
+    times, resets = {}, []
     for k, (leaf, p) in enumerate(zip(diagram.leaves, leaf_params)):
-        if not isinstance(leaf, Block):
-            continue
-        local = leaf.local_params(p)
-        times.update(leaf.event_times(local))
-        for when, fn in leaf.reset_list(local):
-            if when < T0:
-                warnings.warn(
-                    f"block '{leaf.name}' resets its state at t = {when:g} "
-                    f"s, before the run starts at {T0:g} s: its state in "
-                    f"initial_state is used as given", ParameterWarning,
-                    stacklevel=3)
-            elif when <= T1:
-                resets.setdefault(when, []).append((k, fn))
+        if isinstance(leaf, Block):
+            local = leaf.local_params(p)
+            times.update(dict.fromkeys(leaf.event_times(local)))
+            resets.extend((when, k, fn)
+                          for when, fn in leaf.reset_list(local))
+    return tuple(times), tuple(resets)
+
+
+def _events(diagram, leaf_params, T0, T1, extra, token=None):
+    """Sorted breakpoints inside (T0, T1] and the resets per time.
+
+    The blocks' own times depend on their parameters only: under the
+    parameters' `Diagram.params_token` they are kept on the diagram.
+    """
+    block_times, block_resets = diagram.remember(
+        'events', token, lambda: _block_events(diagram, leaf_params))
+    resets = {}
+    for when, k, fn in block_resets:
+        if when < T0:
+            warnings.warn(
+                f"block '{diagram.leaves[k].name}' resets its state at t = "
+                f"{when:g} s, before the run starts at {T0:g} s: its state "
+                f"in initial_state is used as given", ParameterWarning,
+                stacklevel=3)
+        elif when <= T1:
+            resets.setdefault(when, []).append((k, fn))
+    times = set(block_times)
     times.update(float(b) for b in extra)
     cuts = sorted(t for t in times if T0 < t < T1 and math.isfinite(t))
     return cuts, resets
@@ -266,11 +325,12 @@ def event_times(sys, params=None):
     return tuple(sorted(t for t in times if math.isfinite(t)))
 
 
-def _apply_resets(t, x, entries, diagram, leaf_inputs, leaf_params):
-    """The state after the resets due at time t."""
+def _apply_resets(t, x, entries, diagram, runner):
+    """The state after the resets due at time t (`runner`'s
+    ``leaf_inputs`` and ``leaf_params``, read only if there are any)."""
     if not entries:
         return x
-    inputs = leaf_inputs(t, x)
+    inputs, leaf_params = runner.leaf_inputs(t, x), runner.leaf_params
     x = np.array(x, dtype=float)
     for k, fn in entries:
         s = diagram.states[k]
@@ -360,13 +420,13 @@ def simulate(sys, timepts, initial_state, *, params=None, engine='python',
     T, x0, params, extra, ivp = _arguments(
         sys, timepts, initial_state, params, engine, breakpoints,
         state_bound, max_evaluations, solve_ivp_method, solve_ivp_kwargs)
-    diagram, cuts, resets = _prepare(sys, params, T, extra)
+    diagram, token, cuts, resets = _prepare(sys, params, T, extra)
     # the budget is enforced by an event at the end of a step, which keeps
     # what was computed; the counter's own limit is only a safety net
     counter = Counter(limit=max_evaluations + 1000, progress=progress,
                       t_start=float(T[0]))
     run = _Run(sys, diagram, params, ivp, solve_ivp_method, counter, T,
-               (state_bound, max_evaluations, T[-1]))
+               (state_bound, max_evaluations, T[-1]), token)
     runner = run.runner(engine, fast, record_steps)
     rows, failure, messages = _run_segments(run, runner, engine, cuts,
                                             resets, x0)
@@ -384,26 +444,31 @@ def _arguments(sys, timepts, initial_state, params, engine, breakpoints,
     _check_system(sys)
     _check_options(state_bound, max_evaluations, engine)
     T = _real_array("timepts", timepts)
-    if T.size < 2 or not np.all(np.isfinite(T)) or np.any(np.diff(T) <= 0):
+    # increasing (NaN compares False) from a finite first time to a
+    # finite last one: finite throughout
+    if T.size < 2 or not (math.isfinite(T[0]) and math.isfinite(T[-1])
+                          and (T[1:] > T[:-1]).all()):
         raise ValueError("timepts must be finite and increasing with at "
                          "least 2 points")
     x0 = _real_array("initial_state", initial_state)
     if x0.size != sys.nstates:
         raise ValueError(f"initial_state must have {sys.nstates} entries; "
                          f"got {x0.size}")
-    if not np.all(np.isfinite(x0)):
+    largest = np.abs(x0).max(initial=0.0)  # NaN if one is NaN
+    if not math.isfinite(largest):
         raise ValueError("initial_state must be finite")
     if params is not None and not isinstance(params, dict):
         raise TypeError(f"params must be a dict; got {params!r}")
     check_param_keys(sys, params)
     params = _normalised(params)
-    if np.abs(x0).max(initial=0.0) >= state_bound:
+    if largest >= state_bound:
         k = int(np.abs(x0).argmax())
         raise ValueError(f"initial_state has {sys.state_labels[k]} = "
                          f"{x0[k]:g}, beyond state_bound = {state_bound:g}")
     _check_memory(sys, T.size)
-    extra = _real_array("breakpoints", breakpoints)
-    if not np.all(np.isfinite(extra)):
+    extra = np.zeros(0) if isinstance(breakpoints, tuple) \
+        and not breakpoints else _real_array("breakpoints", breakpoints)
+    if extra.size and not np.isfinite(extra).all():
         raise ValueError(f"breakpoints must be finite; got {extra.tolist()}")
     if solve_ivp_kwargs is not None and not isinstance(solve_ivp_kwargs,
                                                        dict):
@@ -416,35 +481,41 @@ def _arguments(sys, timepts, initial_state, params, engine, breakpoints,
 
 def _prepare(sys, params, T, extra):
     """The diagram, its blocks' parameters checked, and the events:
-    (diagram, breakpoints inside the run, resets by time)."""
+    (diagram, the parameters' `Diagram.params_token`, breakpoints inside
+    the run, resets by time)."""
     diagram = flatten(sys)              # a single block is one leaf
     merged = diagram.leaf_params(params)
     for leaf, p in zip(diagram.leaves, merged):
-        if isinstance(leaf, Block):
+        if isinstance(leaf, Block):     # every run: a check may warn
             leaf.check_params(leaf.local_params(p))
-    cuts, resets = _events(diagram, merged, T[0], T[-1], extra)
-    return diagram, cuts, resets
+    token = diagram.params_token(params)
+    cuts, resets = _events(diagram, merged, T[0], T[-1], extra, token)
+    return diagram, token, cuts, resets
 
 
 class _Run:
     """What the parts of one run share: the system and its diagram, the
-    run's parameters and solver options, the counter, the output times,
-    the limits, and the rows of outputs Y and states X (by time),
-    written in place by the engines (the response copies them once)."""
+    run's parameters (and their `Diagram.params_token`) and solver
+    options, the counter, the output times, the limits, and the rows of
+    outputs Y and states X (by time), written in place by the engines
+    and handed to the response as they are (no copy)."""
 
     def __init__(self, sys, diagram, params, ivp, method, counter, T,
-                 limits):
+                 limits, token=None):
         self.sys, self.diagram, self.params = sys, diagram, params
         self.ivp, self.method, self.counter = ivp, method, counter
-        self.T, self.limits = T, limits
+        self.T, self.limits, self.token = T, limits, token
         self.Y = np.empty((T.size, sys.noutputs))
         self.X = np.empty((T.size, sys.nstates))
 
     def runner(self, engine, fast=True, record_steps=False):
         """A runner of `engine` for this run (`adsc_control.engines`)."""
+        # what the numba engine would compute again
+        extra = dict(token=self.token) if engine == 'numba' else {}
         return engine_runner(engine)(
             self.sys, self.diagram, self.params, self.counter, self.ivp,
-            method=self.method, record_steps=record_steps, fast=fast)
+            method=self.method, record_steps=record_steps, fast=fast,
+            **extra)
 
     def segment(self, runner, i0, i1, a, b, x, limits=None):
         """One segment into rows i0..i1 (`outcome.run_segment`)."""
@@ -464,11 +535,9 @@ def _run_segments(run, runner, engine, cuts, resets, x):
     rows, messages, failure = 0, [], None
     for a, b in zip(edges[:-1], edges[1:]):
         last = b == T[-1]
-        i0, i1 = np.searchsorted(T, [a, b], side='left')
-        if last:
-            i1 = T.size
-        x = _apply_resets(a, x, resets.get(a), run.diagram,
-                          runner.leaf_inputs, runner.leaf_params)
+        i0 = int(T.searchsorted(a))
+        i1 = T.size if last else int(T.searchsorted(b))
+        x = _apply_resets(a, x, resets.get(a), run.diagram, runner)
         rows, failure, seg = run.segment(runner, i0, i1, a, b, x)
         if failure is not None and engine == 'numba' \
                 and failure[2] in CONFIRMED and rows > i0:
@@ -492,8 +561,7 @@ def _run_segments(run, runner, engine, cuts, resets, x):
         x = seg.x_end
         if last and b in resets:
             # a reset at the last time point: its sample shows the reset
-            x = _apply_resets(b, x, resets[b], run.diagram,
-                              runner.leaf_inputs, runner.leaf_params)
+            x = _apply_resets(b, x, resets[b], run.diagram, runner)
             X[rows - 1] = x
             Y[rows - 1] = runner.output(b, x)
     return rows, failure, messages
@@ -528,10 +596,10 @@ def _steps(sys, runner, t_last):
 
 def _response(sys, time, Y, X, failure, messages, params, evaluations,
               steps=None):
-    return SimulationResponse(
-        time, Y.T, X.T, None,
-        issiso=False, output_labels=list(sys.output_labels),
-        state_labels=list(sys.state_labels), input_labels=[],
+    """The response of the rows `Y`, `X` (by time) at `time`, without a
+    copy (`SimulationResponse.of_rows`)."""
+    return SimulationResponse.of_rows(
+        time, Y, X, (sys.output_labels, sys.state_labels),
         sysname=sys.name, title=f"Simulation of {sys.name}",
         params=params, success=failure is None,
         message=failure[0] if failure else

@@ -319,7 +319,7 @@ T = case.timepts()
 case.simulate([0.0, 0.01], engine='numba')         # load the program
 tracemalloc.start()
 base = tracemalloc.get_traced_memory()[0]
-r = case.simulate(T, engine='numba')
+r = case.simulate(T, engine='numba', tolerance='scipy')   # as item 1
 peak = tracemalloc.get_traced_memory()[1] - base
 result = r.time.nbytes + r.outputs.nbytes + r.states.nbytes
 print(peak, result, r.success)
@@ -329,7 +329,8 @@ print(peak, result, r.success)
 def memory():
     peak, result, ok = subprocess_run(MEMORY)
     peak, result = float(peak), float(result)
-    print(f"6. peak memory of a 500 s Case 1 run (50 001 output times): "
+    print(f"6. peak memory of a 500 s Case 1 run (50 001 output times, "
+          f"tolerance='scipy'): "
           f"{peak / 2**20:.0f} MB above the baseline, for {result / 2**20:.0f}"
           f" MB of result arrays: {peak / result:.2f}x (target <= 2x)")
 

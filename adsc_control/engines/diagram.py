@@ -14,9 +14,19 @@ interconnections' maps and offsets, their subsystems, each leaf's sizes
 and declared feedthrough): a system changed since (``set_connect_map``,
 say) is flattened again. The parameters are not part of it: a
 `Diagram` reads them when asked (`Diagram.leaf_params`).
+
+What a run derives from the parameter values alone (the numba engine's
+data vector, the blocks' event times) may be kept on the `Diagram` with
+`Diagram.remember`, under `Diagram.params_token`: an exact snapshot of
+every value `leaf_params` reads (types included; arrays by their
+bytes), taken again on every run, so that a value changed in place
+(``loop.params['c1'] = 3.0``, an array edited) is never served stale.
+What is kept there is immutable (tuples, read-only arrays): callers copy
+what they write to.
 """
 
 import dataclasses
+import struct
 import threading
 import weakref
 
@@ -68,6 +78,9 @@ class Diagram:
     output_map: np.ndarray
     feedthrough: list
     order: object
+    #: what `remember` keeps (not part of the diagram's value)
+    memo: dict = dataclasses.field(default_factory=dict, repr=False,
+                                   compare=False)
 
     def leaf_params(self, params=None):
         """Each leaf's parameters, merged as python-control merges them.
@@ -84,6 +97,109 @@ class Diagram:
                 local.update(params)
             merged.append(local)
         return merged
+
+    def params_token(self, params=None):
+        """An exact snapshot of the values `leaf_params(params)` merges:
+        each leaf's ``params``, each interconnection's around them, and
+        `params`, in merge order (a tuple, compared with ``==``).
+
+        Two equal tokens mean equal merged parameters, value for value
+        and type for type (``-0.0`` is not ``0.0``, ``1`` not ``1.0``,
+        an array is its type, dtype, shape and bytes, so an array edited
+        in place is another value). None when a value has no exact
+        snapshot (an object, a function, an array of objects): such
+        parameters are not to be remembered.
+        """
+        sources = self.memo.get('sources')
+        if sources is None:
+            outer, seen = [], set()
+            for path in self.parents:
+                for sys in path:
+                    if id(sys) not in seen:
+                        seen.add(id(sys))
+                        outer.append(sys)
+            sources = tuple(self.leaves) + tuple(outer)
+            with _LOCK:
+                self.memo['sources'] = sources
+        flat = []
+        try:
+            for source in sources:
+                _snapshot(flat, source.params)
+            _snapshot(flat, params)
+        except (_NoSnapshot, RecursionError):
+            return None
+        return tuple(flat)
+
+    def remember(self, kind, token, compute, size=8):
+        """``compute()``, kept under `kind` and `token` (a
+        `params_token`) for the `size` tokens of that kind used last;
+        computed every time if `token` is None.
+
+        What `compute` returns is shared by every run with an equal
+        token: it must be immutable (callers copy what they write to).
+        An exception is not kept.
+        """
+        if token is None:
+            return compute()
+        with _LOCK:
+            kept = self.memo.setdefault(kind, [])
+            for k, (known, value) in enumerate(kept):
+                if known == token:
+                    if k:                   # most recent first
+                        kept.insert(0, kept.pop(k))
+                    return value
+        value = compute()
+        with _LOCK:
+            kept.insert(0, (token, value))
+            del kept[size:]
+        return value
+
+
+class _NoSnapshot(Exception):
+    """A parameter value without an exact snapshot."""
+
+
+_DOUBLE = struct.Struct('<d').pack
+_COMPLEX = struct.Struct('<dd').pack
+
+
+def _snapshot(flat, value):
+    """Append `value`'s exact snapshot to the list `flat`: its type, then
+    what tells its value exactly (a container's length, then its items),
+    so that two snapshots are equal only for equal values of the same
+    types. A float stands for itself (equal floats are the same number)
+    but for a zero, whose sign its bytes keep (NaN never equals itself:
+    a parameter set with a NaN is another one each time, unless it is
+    the same object)."""
+    kind = type(value)
+    if kind is float:
+        flat += (kind, value if value else _DOUBLE(value))
+    elif kind is str or kind is int or kind is bool or value is None:
+        flat += (kind, value)
+    elif kind is dict:
+        flat += (kind, len(value))
+        for key, item in value.items():
+            if type(key) is str:        # a str key stands for itself
+                flat.append(key)
+            else:
+                _snapshot(flat, key)
+            if type(item) is float and item:    # the common case, inline
+                flat += (float, item)
+            else:
+                _snapshot(flat, item)
+    elif kind is tuple or kind is list:
+        flat += (kind, len(value))
+        for item in value:
+            _snapshot(flat, item)
+    # an ndarray itself (a subclass, a masked array say, may hold more)
+    elif kind is np.ndarray or isinstance(value, np.generic):
+        if value.dtype.hasobject:
+            raise _NoSnapshot
+        flat += (kind, value.dtype, value.shape, value.tobytes())
+    elif kind is complex:
+        flat += (kind, _COMPLEX(value.real, value.imag))
+    else:
+        raise _NoSnapshot
 
 
 def leaves(sys, params=None):
@@ -105,7 +221,7 @@ def leaves(sys, params=None):
 
 
 _CACHE = weakref.WeakKeyDictionary()        # system -> (token, Diagram)
-_LOCK = threading.Lock()
+_LOCK = threading.Lock()                    # also guards Diagram.memo
 
 
 def _token(sys):

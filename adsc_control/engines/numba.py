@@ -48,6 +48,7 @@ except ImportError as exc:                              # pragma: no cover
     raise ImportError("engine='numba' needs numba: pip install numba") \
         from exc
 
+from ..blocks import block_info
 from ..exceptions import SolverWarning
 from . import dopri5
 from .cache import cache_dir
@@ -84,6 +85,9 @@ def _options(ivp, method, nstates):
     Checked as for any engine (`options.check_solver_options`), then by
     this engine's own rules: RK45, a scalar rtol, `IVP_OPTIONS` only.
     """
+    if not ivp and (method is RK45 or (isinstance(method, str)
+                                      and method == 'RK45')):
+        return _DEFAULTS[0], _DEFAULTS[1].copy(), _DEFAULTS[2], None
     check_solver_options(ivp, method, nstates)
     if method is RK45:
         method = 'RK45'
@@ -113,6 +117,10 @@ def _options(ivp, method, nstates):
     return rtol, atol, max_step, None if first is None else float(first)
 
 
+#: rtol, atol, max_step of no options (what `_options` reads from {})
+_DEFAULTS = (1e-3, np.array([1e-6]), np.inf)
+
+
 class NumbaEngine:
     """Segments integrated by the compiled RK45 on the diagram.
 
@@ -138,10 +146,21 @@ class NumbaEngine:
         Keep the outputs at every accepted step (see `step_outputs`).
     fast : bool, optional
         Ignored (the compiled diagram is always evaluated in one pass).
+    token : tuple, optional
+        ``diagram.params_token(params)``, if at hand (`simulate` has it).
+
+    Notes
+    -----
+    The data vector ``p`` depends on the program and the parameter
+    values only: it is packed once per parameter values
+    (`Diagram.params_token`) and program, kept read-only on the diagram,
+    and each engine works on its own copy (the solver writes its status
+    and scratch there). `leaf_params` are merged here if a block of the
+    diagram has resets (which read them), else when first asked for.
     """
 
     def __init__(self, sys, diagram, params, counter, ivp, method='RK45',
-                 record_steps=False, fast=True):
+                 record_steps=False, fast=True, token=None):
         self.sys, self.counter = sys, counter
         #: (times, outputs) of the accepted steps, chunk by chunk, when
         #: recorded (see `step_outputs`)
@@ -151,9 +170,33 @@ class NumbaEngine:
         prog, specs, layout = program(sys, diagram)
         self.diagram = diagram = flatten(sys) if diagram is None \
             else diagram
-        self.leaf_params = diagram.leaf_params(params)
+        self.params, self._leaf_params = params, None
+        if diagram.remember('numba.resets', (), lambda: any(
+                block_info(leaf).resets for leaf in diagram.leaves)):
+            # merged now, as before the run, for the resets to read
+            self._leaf_params = diagram.leaf_params(params)
+        if token is None:
+            token = diagram.params_token(params)
         self.program = prog
-        self.p = pack(layout, specs, diagram.leaves, self.leaf_params)
+
+        def packed():
+            p = pack(layout, specs, diagram.leaves, self.leaf_params)
+            p.setflags(write=False)
+            return layout, specs, p     # the program's, kept alive
+
+        # keyed by the program's identity too (its entries are kept
+        # alive by the value, so their ids are not reused meanwhile)
+        kept = diagram.remember('numba.p', None if token is None else (
+            id(layout), id(specs), token), packed)
+        self.p = kept[2].copy()
+
+    @property
+    def leaf_params(self):
+        """Each leaf's merged parameters (`Diagram.leaf_params`), this
+        engine's own."""
+        if self._leaf_params is None:
+            self._leaf_params = self.diagram.leaf_params(self.params)
+        return self._leaf_params
 
     def leaf_inputs(self, t, x):
         """Each leaf's input vector at (t, x), in leaf order."""

@@ -111,6 +111,8 @@ def _largest(sys, x):
 
 def _check_rows(sys, times, Y, X):
     """(rows that are finite, None or (message, t, kind))."""
+    if np.isfinite(X).all() and np.isfinite(Y).all():
+        return len(times), None         # one pass each: the common case
     for what, values, labels in (('state', X, sys.state_labels),
                                  ('output', Y, sys.output_labels)):
         bad = ~np.isfinite(values).all(axis=1)
