@@ -6,7 +6,10 @@ another order). The right-hand sides are compiled once per session (and
 cached on disk), at import of this module.
 """
 
+import os
+import subprocess
 import sys
+import textwrap
 import time
 import warnings
 from pathlib import Path
@@ -382,6 +385,46 @@ def test_compiled_once_for_all_right_hand_sides():
     assert elapsed < 0.5                  # compiling integrate takes seconds
     assert a.x[0, 0] == pytest.approx(np.exp(0.5), rel=1e-8)
     np.testing.assert_allclose(b.x[0], [-1.0, 0.0], atol=1e-8)
+
+
+def test_each_helper_is_compiled_once():
+    """The helpers compiled alone have one signature each (the others
+    are inlined into the solver): nothing is compiled twice."""
+    for fn in (integrate_compiled, dopri5._combine, dopri5._dense_output,
+               dopri5.no_output):
+        assert len(fn.signatures) == 1, fn
+
+
+COUNT_COMPILES = textwrap.dedent("""
+    from numba.core import event
+
+    names = []
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            pass
+
+        def on_end(self, ev):
+            names.append(ev.data['dispatcher'].py_func.__qualname__)
+
+    event.register('numba:compile', Listener())
+    from adsc_control.engines import dopri5
+    print(' '.join(names))
+""")
+
+
+def test_compiling_the_solver_compiles_few_functions(tmp_path):
+    """With an empty cache, importing the solver compiles a handful of
+    numba functions (issue 19: each is typed, lowered and optimised by
+    LLVM alone, then again in its callers; one slice assignment once
+    brought numba's shape-mismatch message along, string formatting and
+    all: 25 functions, seconds of a cold start)."""
+    done = subprocess.run([sys.executable, '-c', COUNT_COMPILES],
+                          check=True, capture_output=True, text=True,
+                          env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+    names = done.stdout.split()
+    assert 'integrate_compiled' in names
+    assert len(names) <= 8, names
 
 
 def test_parameters_change_without_recompiling():

@@ -159,12 +159,29 @@ def _compiled(sig):
 
 
 # --------------------------------------------------------------- helpers
-@njit(**_JIT)
+# Compiling the solver is most of a cold start (issue 19), and most of
+# that is per numba function: each is typed, lowered and optimised by
+# LLVM, then linked into its callers and optimised and emitted again.
+# So the helpers are inlined into `integrate_compiled` by numba
+# (``inline='always'``: in numba's IR, before typing), but for the two
+# with loops that LLVM does better alone (`_combine`, four call sites;
+# `_dense_output`, which dominates a run with many output times), which
+# are compiled once each, for their one signature. Nothing calls numpy
+# functions that broadcast or builtins with overloads of their own: a
+# slice assignment compiles numba's shape-mismatch message (string
+# formatting and all: seconds), ``max``/``min`` compile overloads; loops
+# and comparisons do the same.
+_INLINE = dict(_JIT, inline='always')
+_MAT = types.float64[:, ::1]
+_ROW = types.Array(types.float64, 1, 'C', readonly=True)  # of A, B, E, PT
+
+
+@njit(**_INLINE)
 def _max_abs(x):
     """Largest |x_i|, NaN if any x_i is NaN (0 for an empty x)."""
     m = 0.0
-    for v in x:
-        a = abs(v)
+    for i in range(x.size):
+        a = abs(x[i])
         if a > m:
             m = a
         elif a != a:
@@ -172,37 +189,44 @@ def _max_abs(x):
     return m
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _all_finite(x):
     """True if every x_i is finite."""
-    for v in x:
-        if not np.isfinite(v):
+    for i in range(x.size):
+        if not np.isfinite(x[i]):
             return False
     return True
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _rms_norm(x):
     """RMS norm, as scipy's ``common.norm``."""
     s = 0.0
-    for v in x:
-        s += v * v
+    for i in range(x.size):
+        s += x[i] * x[i]
     return np.sqrt(s) / x.size ** 0.5
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _py_max(a, b):
     """Python's ``max(a, b)``: a unless b > a (so a NaN b gives a)."""
     return b if b > a else a
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _py_min(a, b):
     """Python's ``min(a, b)``: a unless b < a (so a NaN b gives a)."""
     return b if b < a else a
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
+def _copy(src, dst):
+    """dst[:] = src (the same size), as a loop."""
+    for i in range(dst.size):
+        dst[i] = src[i]
+
+
+@_compiled(types.void(_MAT, _ROW, types.int64, _VEC))
 def _combine(K, w, m, out):
     """out = K[:m].T @ w[:m], summed in the order j = 0, 1, .., m-1.
 
@@ -219,7 +243,7 @@ def _combine(K, w, m, out):
             out[i] += K[j, i] * wj
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _select_initial_step(rhs, t0, y0, p, t_bound, max_step, f0, direction,
                          rtol, atol, y1, f1, scaled):
     """Empirically select a good initial step (scipy, one rhs call).
@@ -260,7 +284,7 @@ def _select_initial_step(rhs, t0, y0, p, t_bound, max_step, f0, direction,
                    max_step)
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _rk_step(rhs, t, y, p, h, K, y_stage, y_new):
     """Perform a single Runge-Kutta step (scipy's ``rk_step``).
 
@@ -280,7 +304,7 @@ def _rk_step(rhs, t, y, p, h, K, y_stage, y_new):
     rhs(t + h, y_new, p, K[N_STAGES])
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _error_norm(K, h, y, y_new, rtol, atol, err):
     """RMS of the error estimate (K.T @ E) h over its scale.
 
@@ -296,21 +320,22 @@ def _error_norm(K, h, y, y_new, rtol, atol, err):
     for i in range(n):
         e = err[i] * h
         check += e * 0.0 + y_new[i] * 0.0
-        r = e / (atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol)
+        r = e / (atol[i] + _py_max(abs(y[i]), abs(y_new[i])) * rtol)
         s += r * r
     norm = np.sqrt(s) / n ** 0.5
     # a NaN norm with finite values is 0/0: a zero scale (atol = 0, x = 0)
     return norm, check == 0.0 and norm == norm
 
 
-@njit(**_JIT)
+@njit(**_INLINE)
 def _dense_coefficients(K, Q):
     """Q = (K.T @ P).T, the interpolant's coefficients (4 x n)."""
     for j in range(4):
         _combine(K, PT[j], N_STAGES + 1, Q[j])
 
 
-@njit(**_JIT)
+@_compiled(types.void(types.float64, types.float64, types.float64, _VEC,
+                     _MAT, _VEC))
 def _dense_output(t, t_old, h, y_old, Q, y):
     """RK45's quartic interpolant at t (``RkDenseOutput._call_impl``)."""
     x = (t - t_old) / h
@@ -439,16 +464,19 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
     direction = 1.0 if t_end >= t0 else -1.0
     if rtol < 100 * EPS:
         rtol = 100 * EPS
+    # separate arrays: rows of one (one allocation less to compile) make
+    # the steps slower
     atol_v = np.empty(n)
-    for i in range(n):
-        atol_v[i] = atol[0] if atol.size == 1 else atol[i]
-
-    t = t0
-    y = x0.copy()
+    y = np.empty(n)
     y_new = np.empty(n)
     y_stage = np.empty(n)
     K = np.empty((N_STAGES + 1, n))           # K[0] = f(t, y) throughout
     Q = np.empty((4, n))                      # dense output of a step
+    for i in range(n):
+        atol_v[i] = atol[0] if atol.size == 1 else atol[i]
+
+    t = t0
+    _copy(x0, y)
     nfev = 0
     filled = 0
     h_abs = 0.0
@@ -468,7 +496,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
         nfev = 1
         progress[EVALUATIONS] = 1.0
         while filled < m and direction * (tout[filled] - t0) <= 0.0:
-            xs[filled, :] = y
+            _copy(y, xs[filled])
             out(tout[filled], xs[filled], p, ys[filled])
             filled += 1
             progress[ROWS] = filled
@@ -531,15 +559,15 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
                 if error_norm == 0:
                     factor = MAX_FACTOR
                 else:
-                    factor = min(MAX_FACTOR,
-                                 SAFETY * error_norm ** ERROR_EXPONENT)
+                    factor = _py_min(MAX_FACTOR,
+                                     SAFETY * error_norm ** ERROR_EXPONENT)
                 if step_rejected:
-                    factor = min(1.0, factor)
+                    factor = _py_min(1.0, factor)
                 h_abs *= factor
                 step_accepted = True
             elif finite:
-                h_abs *= max(MIN_FACTOR,
-                             SAFETY * error_norm ** ERROR_EXPONENT)
+                h_abs *= _py_max(MIN_FACTOR,
+                                 SAFETY * error_norm ** ERROR_EXPONENT)
                 step_rejected = True
             else:                 # scipy: max(MIN_FACTOR, nan) == 0.2
                 h_abs *= MIN_FACTOR
@@ -552,7 +580,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
         while filled < m and direction * (tout[filled] - t_new) <= 0.0:
             tk = tout[filled]
             if tk == t_new:
-                xs[filled, :] = y_new
+                _copy(y_new, xs[filled])
             else:
                 if not have_q:
                     _dense_coefficients(K, Q)
@@ -563,7 +591,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
             progress[ROWS] = filled
 
         # --- accept: FSAL, the step recorded, and the guards
-        K[0, :] = K[N_STAGES]
+        _copy(K[N_STAGES], K[0])
         y, y_new = y_new, y
         t = t_new
         progress[T_ACCEPTED] = t
@@ -577,7 +605,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
         elif direction * (t - t_end) >= 0:
             status = SUCCESS
 
-    x_end[:] = y
+    _copy(y, x_end)
     return status, nfev, filled, t, h_abs
 
 
