@@ -39,7 +39,8 @@ from numba import njit
 
 _T0 = time.perf_counter()
 from adsc_control.engines.dopri5 import (OUT_SIG, RHS_SIG, SUCCESS,  # noqa
-                                         MESSAGES, integrate)
+                                         MESSAGES, integrate,
+                                         integrate_compiled)
 _T1 = time.perf_counter()
 
 # ------------------------------------------------------------ parameters
@@ -254,7 +255,7 @@ def main(argv=None):
     start = time.perf_counter()
     simulate(timepts)
     first = time.perf_counter() - start
-    cached = any(integrate.stats.cache_hits.values())
+    cached = any(integrate_compiled.stats.cache_hits.values())
     walls = []
     for _ in range(args.runs):
         start = time.perf_counter()
