@@ -149,21 +149,54 @@ def warm_case1(runs, quick):
 
 # -- 1b-1d. one evaluation, the outputs, the fixed cost -------------------------
 
+#: The solver's one function type (`dopri5.EVAL_SIG`), or None on a
+#: release whose solver took rhs and out apart (0.2.0: `bench_release.py`
+#: runs this file on it).
+_EVAL_SIG = getattr(dopri5, 'EVAL_SIG', None)
+
+
 def _driver():
-    """A compiled loop calling f(t, x, p, dx) on each row of X through a
-    function pointer, as the solver calls the right-hand side."""
+    """A compiled loop calling f(t, x, p, w, derivative) on each row of
+    X through a function pointer, as the solver calls it (on 0.2.0:
+    f(t, x, p, w), derivative ignored)."""
     from numba import njit, types
-    fn_type = types.FunctionType(dopri5.RHS_SIG)
+    if _EVAL_SIG is None:
+        fn_type = types.FunctionType(dopri5.RHS_SIG)
+
+        @njit
+        def call(fn, t, x, p, w, derivative):
+            fn(t, x, p, w)
+    else:
+        fn_type = types.FunctionType(_EVAL_SIG)
+
+        @njit
+        def call(fn, t, x, p, w, derivative):
+            fn(t, x, p, w, derivative)
 
     @njit(types.float64(fn_type, types.float64[::1], types.float64[:, ::1],
-                        types.float64[::1], types.float64[::1]))
-    def drive(fn, t, X, p, dx):
+                        types.float64[::1], types.float64[::1],
+                        types.float64))
+    def drive(fn, t, X, p, w, derivative):
         s = 0.0
         for k in range(X.shape[0]):
-            fn(t[k], X[k], p, dx)
-            s += dx[0]
+            call(fn, t[k], X[k], p, w, derivative)
+            s += w[0]
         return s
     return drive
+
+
+def _rhs(program):
+    """The engine's right-hand side as `_driver` calls it."""
+    return program.rhs if _EVAL_SIG is None else program.f
+
+
+def _out(program):
+    """The engine's output function as `_driver` calls it."""
+    return program.out if _EVAL_SIG is None else program.f
+
+
+def _hand_rhs():
+    return hand.rhs if _EVAL_SIG is None else hand.evaluate
 
 
 def per_evaluation(case, runs):
@@ -174,14 +207,14 @@ def per_evaluation(case, runs):
     t = np.linspace(0.0, 20.0, X.shape[0])
     dx = np.empty(X.shape[1])
     drive = _driver()
-    pairs = ((hand.rhs, hand.P), (eng.program.rhs, eng.p))
+    pairs = ((_hand_rhs(), hand.P), (_rhs(eng.program), eng.p))
     for fn, p in pairs:
-        drive(fn, t, X, p, dx)
+        drive(fn, t, X, p, dx, 1.0)
     times = {0: [], 1: []}
     for _ in range(3 * runs):
         for k, (fn, p) in enumerate(pairs):
             start = time.perf_counter()
-            drive(fn, t, X, p, dx)
+            drive(fn, t, X, p, dx, 1.0)
             times[k].append((time.perf_counter() - start) / X.shape[0])
     fused, ours = (statistics.median(times[k]) for k in (0, 1))
     ratio = ours / fused
@@ -197,11 +230,11 @@ def outputs_share(case, T, warm, runs):
     X = np.ascontiguousarray(resp.states.T)
     y = np.empty(case.closed_loop.noutputs)
     drive = _driver()
-    drive(eng.program.out, T, X, eng.p, y)
+    drive(_out(eng.program), T, X, eng.p, y, 0.0)
     times = []
     for _ in range(3 * runs):
         start = time.perf_counter()
-        drive(eng.program.out, T, X, eng.p, y)
+        drive(_out(eng.program), T, X, eng.p, y, 0.0)
         times.append(time.perf_counter() - start)
     cost = statistics.median(times)
     share = cost / warm
@@ -338,7 +371,6 @@ def memory():
 # -- 7. large grids -----------------------------------------------------------
 
 def large_grid(n=6, m=5, calls=300):
-    from numba import njit, types
     plant = ac.strict_feedback_plant(
         [(lambda t, x, i=i: 0.5 * math.sin(x[i])) for i in range(n)])
     design = ac.adsc_design(
@@ -350,25 +382,16 @@ def large_grid(n=6, m=5, calls=300):
                                design)
     eng = engine.NumbaEngine(loop, None, None, None, {})
     rules = sum(m ** i for i in range(1, n + 1))
-    rhs_type = types.FunctionType(dopri5.RHS_SIG)
-
-    @njit(types.float64(rhs_type, types.float64[:, ::1], types.float64[::1],
-                        types.float64[::1]))
-    def drive(rhs, X, p, dx):
-        s = 0.0
-        for k in range(X.shape[0]):
-            rhs(0.01 * k, X[k], p, dx)
-            s += dx[0]
-        return s
-
     rng = np.random.default_rng(0)
     X = rng.normal(scale=0.5, size=(calls, loop.nstates))
+    t = 0.01 * np.arange(calls)
     dx = np.empty(loop.nstates)
-    drive(eng.program.rhs, X, eng.p, dx)
+    drive, rhs = _driver(), _rhs(eng.program)
+    drive(rhs, t, X, eng.p, dx, 1.0)
     times = []
     for _ in range(7):
         start = time.perf_counter()
-        drive(eng.program.rhs, X, eng.p, dx)
+        drive(rhs, t, X, eng.p, dx, 1.0)
         times.append((time.perf_counter() - start) / calls)
     per = statistics.median(times)
     print(f"7. large grid n = {n}, m = {m}: {rules} rules, {loop.nstates} "

@@ -55,25 +55,25 @@ def numba_cost(loop, states, repeats=7):
     from adsc_control.engines import dopri5
     from adsc_control.engines.numba import NumbaEngine
     if _DRIVER is None:
-        rhs_type = types.FunctionType(dopri5.RHS_SIG)
+        f_type = types.FunctionType(dopri5.EVAL_SIG)
 
-        @njit(types.float64(rhs_type, types.float64[:, ::1],
+        @njit(types.float64(f_type, types.float64[:, ::1],
                             types.float64[::1], types.float64[::1]))
-        def drive(rhs, X, p, dx):
+        def drive(f, X, p, dx):
             s = 0.0
             for k in range(X.shape[0]):
-                rhs(0.01 * k, X[k], p, dx)
+                f(0.01 * k, X[k], p, dx, 1.0)
                 s += dx[0]
             return s
         _DRIVER = drive
     eng = NumbaEngine(loop, None, None, None, {})
     X = np.ascontiguousarray(states)
     dx = np.empty(loop.nstates)
-    _DRIVER(eng.program.rhs, X, eng.p, dx)
+    _DRIVER(eng.program.f, X, eng.p, dx)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        _DRIVER(eng.program.rhs, X, eng.p, dx)
+        _DRIVER(eng.program.f, X, eng.p, dx)
         times.append((time.perf_counter() - start) / len(X))
     return statistics.median(times)
 

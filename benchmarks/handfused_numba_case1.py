@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit
 
 _T0 = time.perf_counter()
+from adsc_control.engines import dopri5  # noqa: E402
 from adsc_control.engines.dopri5 import (OUT_SIG, RHS_SIG, SUCCESS,  # noqa
                                          MESSAGES, integrate,
                                          integrate_compiled)
@@ -173,6 +174,23 @@ def out(t, z, p, y):
     y[5] = z[IY + 2]
 
 
+if hasattr(dopri5, 'EVAL_SIG'):
+    @njit(dopri5.EVAL_SIG, **_JIT)
+    def evaluate(t, z, p, w, derivative):
+        """`rhs` or `out`: the one function the solver calls."""
+        if derivative > 0.0:
+            rhs(t, z, p, w)
+        else:
+            out(t, z, p, w)
+
+    #: What `integrate` takes: the one function...
+    SOLVER_FUNCTIONS = (evaluate,)
+else:
+    #: ... or, on release 0.2.0's solver (`bench_release.py` runs this
+    #: file on it), the two.
+    SOLVER_FUNCTIONS = (rhs, out)
+
+
 _T2 = time.perf_counter()
 
 
@@ -215,7 +233,7 @@ def run(timepts, rtol=1e-3, atol=1e-6, p=P, z0=None, state_bound=1e12,
     for a, b in zip(edges[:-1], edges[1:]):
         k1 = int(np.searchsorted(T, b, side='left' if b < T[-1] else 'right'))
         status, n, filled, t, h = integrate(
-            rhs, out, a, b, x, p, T[k0:k1], rtol, atol_v, np.inf, 0.0, 0.0,
+            *SOLVER_FUNCTIONS, a, b, x, p, T[k0:k1], rtol, atol_v, np.inf, 0.0, 0.0,
             state_bound, max_evals - nfev, z[k0:k1], y[k0:k1], x_end)
         nfev += n
         k0 += filled
@@ -267,7 +285,7 @@ def main(argv=None):
     how = 'cache load' if cached else 'compile'
     print(f"  solver integrate ({how:10s})  {_T1 - _T0:8.3f} s")
     how = 'cache load' if any(rhs.stats.cache_hits.values()) else 'compile'
-    print(f"  rhs + out ({how:10s})         {_T2 - _T1:8.3f} s")
+    print(f"  rhs, out, evaluate ({how:10s}) {_T2 - _T1:8.3f} s")
     print(f"  first run                      {first:8.3f} s")
     print(f"  warm wall time, median of {args.runs:<3d}  "
           f"{wall * 1e3:8.2f} ms")

@@ -24,7 +24,7 @@ from numba import njit  # noqa: E402
 from adsc_control.engines import dopri5  # noqa: E402
 from adsc_control.engines.dopri5 import (  # noqa: E402
     BUDGET, NONFINITE, OUT_SIG, RHS_SIG, STATE_BOUND, STEP_TOO_SMALL,
-    EVALUATIONS, PROGRESS, ROWS, SUCCESS, T_ACCEPTED, integrate,
+    EVALUATIONS, PROGRESS, ROWS, SUCCESS, T_ACCEPTED, evaluation, integrate,
     integrate_compiled, solve)
 
 JIT = dict(cache=True, error_model='numpy')
@@ -298,7 +298,7 @@ def test_rows_past_the_stop_are_untouched():
     ys = np.full((21, 2), -7.0)
     x_end = np.empty(1)
     status, nfev, k, t, h = integrate(
-        square, sum_and_time, 0.0, 2.0, np.array([1.0]), np.empty(0), tout,
+        evaluation(square, sum_and_time), 0.0, 2.0, np.array([1.0]), np.empty(0), tout,
         1e-3, np.array([1e-6]), np.inf, 0.0, 0.0, 1e12, 10**6, xs, ys,
         x_end)
     assert status == STATE_BOUND and k == 10
@@ -324,7 +324,7 @@ def run_with_progress(rhs, tout, max_step=np.inf):
     xs = np.full((tout.size, 1), -7.0)
     ys = np.full((tout.size, 2), -7.0)
     progress = np.full(PROGRESS, -1.0)
-    args = (rhs, sum_and_time, 0.0, float(tout[-1]), np.array([1.0]),
+    args = (evaluation(rhs, sum_and_time), 0.0, float(tout[-1]), np.array([1.0]),
             np.array([1.2]), tout, 1e-6, np.array([1e-9]), max_step, 0.0,
             0.0, 1e12, 10**6, xs, ys, np.empty(1), progress)
     return args, xs, ys, progress

@@ -12,6 +12,7 @@ import importlib.util
 import math
 import os
 import re
+import subprocess
 import sys
 import textwrap
 import warnings
@@ -109,8 +110,7 @@ def test_damaged_source_is_replaced(where, monkeypatch, damage):
     no_cache_warning(monkeypatch)
 
 
-@pytest.mark.parametrize('files', [('rhs', 'nbi'), ('out', 'nbc'),
-                                   ('rhs', 'nbc', 'evaluate', 'nbi')])
+@pytest.mark.parametrize('files', [('evaluate', 'nbi'), ('evaluate', 'nbc')])
 @pytest.mark.parametrize('how', ['truncated', 'empty'])
 def test_damaged_numba_files_are_discarded(where, monkeypatch, files, how):
     check(run())
@@ -230,3 +230,57 @@ def test_other_errors_pass_through_recovering():
         with pytest.raises(ZeroDivisionError, match="not the cache's"):
             cache.recovering(broken)
     assert cache.recovering(lambda: math.pi) == math.pi
+
+
+# -- the user's functions of this package's own modules ----------------------
+
+def _defined_as_ours(calls):
+    """g(t, x) = calls(t, x), as if defined in adsc_control.plants."""
+    scope = {'calls': calls}
+    exec("def g(t, x):\n    return calls(t, x)\n", scope)
+    scope['g'].__module__ = 'adsc_control.plants'
+    return scope['g']
+
+
+def _closure(k):
+    return lambda t, x: k * x[0]
+
+
+@pytest.mark.parametrize('fn, cached', [
+    (ac.plants._case1_f1, True),                      # a paper plant's
+    (_defined_as_ours(ac.plants._case1_f2), True),    # calling ours
+    (lambda t, x: x[0], False),                       # the user's
+    (_closure(2.0), False),                           # a closure
+    (_defined_as_ours(lambda t, x: x[0]), False),     # calling the user's
+])
+def test_only_our_own_functions_are_cached_alone(fn, cached):
+    """numba's cache knows a function by its bytecode and file stamp, not
+    by its globals: a user's function (which a notebook may redefine)
+    is never cached alone."""
+    assert compiler.ours(fn) is cached
+
+
+CHECKED = textwrap.dedent("""
+    import numpy as np
+    from adsc_control import plants
+    from adsc_control.engines import compiler
+    f2 = plants._case1_f2
+    f = compiler._jit(f2, compiler.ours(f2), check=True)
+    try:
+        f(0.0, np.array([1.0]))                  # reads x[1]
+        print('no-error', end=' ')
+    except IndexError:
+        print('IndexError', end=' ')
+    print(f.py_func.__qualname__, sum(f.stats.cache_hits.values()))
+""")
+
+
+def test_our_cached_functions_keep_their_bounds_checks(tmp_path):
+    """Cached under a name of their own, checked: loaded from the disk
+    cache in a second process, an index past the array still raises."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    runs = [subprocess.run([sys.executable, '-c', CHECKED], check=True,
+                           capture_output=True, text=True, env=env)
+            .stdout.split() for _ in range(2)]
+    assert runs[0] == ['IndexError', '_case1_f2__checked', '0']
+    assert runs[1] == ['IndexError', '_case1_f2__checked', '1']

@@ -305,7 +305,7 @@ def test_budget_alike(case1):
 def compiled_counts(prog):
     """How many compiled versions each dispatcher of a program has."""
     module = prog.module
-    names = ['evaluate', 'rhs', 'out'] + list(prog.layout.links)
+    names = ['evaluate'] + list(prog.layout.links)
     return {name: len(getattr(module, name).overloads) for name in names}
 
 
@@ -314,7 +314,7 @@ def test_other_parameters_recompile_nothing(case1):
     case1.simulate(T, engine='numba')
     prog = engine.program(case1.closed_loop)[0]
     before = compiled_counts(prog)
-    assert before['rhs'] == before['out'] == 1    # one signature each
+    assert before['evaluate'] == 1               # one signature
     params = {'c1': 3.0, 'tau3': 0.03, 't1': 0.1,
               'Phi3': 40.0 * np.eye(125)}
     resp = case1.simulate(T, engine='numba', params=params)
@@ -335,8 +335,8 @@ def test_fresh_process_loads_from_disk(case1, tmp_path):
         case = ac.paper_case(1)
         case.simulate(np.linspace(0.0, 0.05, 6), engine='numba')
         prog = engine.program(case.closed_loop)[0]
-        print(sum(prog.rhs.stats.cache_hits.values()),
-              sum(prog.rhs.stats.cache_misses.values()))
+        print(sum(prog.f.stats.cache_hits.values()),
+              sum(prog.f.stats.cache_misses.values()))
     """)
     done = subprocess.run([sys.executable, '-c', script], check=True,
                           capture_output=True, text=True, env=os.environ)

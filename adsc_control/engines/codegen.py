@@ -2,14 +2,19 @@
 
 `generate` writes one Python module for a flattened `Diagram` whose
 blocks have kernels (`adsc_control.blocks.Kernel`) or plain callbacks.
-The module defines three numba functions:
+The module defines one numba function, compiled for
+`adsc_control.engines.dopri5.EVAL_SIG` (the solver's one function type):
 
-- ``evaluate(t, x, p, dx, y, derivative)``: every block's outputs (the
+- ``evaluate(t, x, p, w, derivative)``: every block's outputs (the
   vector Y), block after block in the diagram's topological order, each
   block's input gathered from Y as the diagram's input matrix says; then
-  each block's update into dx, or the system's outputs into y;
-- ``rhs(t, x, p, dx)`` and ``out(t, x, p, y)``, the two uses of it with
-  the signatures `adsc_control.engines.dopri5` takes.
+  each block's update into w (``derivative > 0``: dx/dt), or the
+  system's outputs into w.
+
+One function, not a right-hand side and an output function that call
+it: numba links the kernels into every function that calls them, and
+LLVM optimises and emits them again for each, so two more functions
+cost a new diagram about 0.9 s of its compile (issue 19).
 
 Nothing in it depends on a parameter value: the parameters, the fault
 onset and the initial state are data, in the vector ``p`` (see `Layout`)
@@ -39,7 +44,7 @@ __all__ = ['LeafSpec', 'Layout', 'Link', 'NumbaCompileError', 'generate',
            'argument_kinds', 'VERSION', 'STATUS']
 
 #: Bumped when the generated code changes shape: old files are not reused.
-VERSION = '8'
+VERSION = '9'
 
 
 class NumbaCompileError(TypeError):
@@ -404,7 +409,7 @@ def generate(diagram, specs, title=''):
                 upd.append('        ' + traced(spec.name,
                                               _label(spec.updfcn, 'updfcn')))
                 upd.append(f'        {fn}_into(t, {b}x, {b}u, '
-                           f'dx[{xs.start}:{xs.stop}])')
+                           f'w[{xs.start}:{xs.stop}])')
             continue
         kern = spec.kernel
         c0, nc = nc, nc + len(kern.calls)
@@ -443,8 +448,8 @@ def generate(diagram, specs, title=''):
             fn = names.bind(kern.update, kern.update.__name__.lstrip('_'),
                             'kernel', f"the update kernel of '{spec.name}'")
             upd.append(f'        {fn}(t, {b}x, {b}u, {b}p, {b}c, {b}w, '
-                       f'dx[{xs.start}:{xs.stop}])')
-    outs = [f'        y[{i}] = {_linear(row, "Y")}'
+                       f'w[{xs.start}:{xs.stop}])')
+    outs = [f'        w[{i}] = {_linear(row, "Y")}'
             for i, row in enumerate(diagram.output_map)]
     status = (f'    S = {_region(2 * L + 3)}\n    S[1] = t   # for the '
               f'errors of the user\'s functions\n' if callables else '')
@@ -485,7 +490,7 @@ import math
 import numpy as np
 from numba import njit
 
-from adsc_control.engines.dopri5 import OUT_SIG, RHS_SIG
+from adsc_control.engines.dopri5 import EVAL_SIG
 
 # The kernels and the user's functions called below are bound in this
 # module by adsc_control.engines.compiler before it runs.
@@ -499,10 +504,10 @@ JIT_USER = dict(cache=True, error_model='numpy', _nrt=True,
                 boundscheck=True)
 {adapters}
 
-@njit(**JIT)
-def evaluate(t, x, p, dx, y, derivative):
+@njit(EVAL_SIG, **JIT)
+def evaluate(t, x, p, w, derivative):
     """Every block's outputs Y at (t, x), in topological order; then
-    dx/dt into dx (derivative > 0) or the system's outputs into y.
+    dx/dt into w (derivative > 0) or the system's outputs into w.
 
     derivative is a float: a literal True or False would compile this
     function once for each.
@@ -515,16 +520,4 @@ def evaluate(t, x, p, dx, y, derivative):
 {updates}
     else:
 {map}
-
-
-@njit(RHS_SIG, **JIT)
-def rhs(t, x, p, dx):
-    """dx/dt at (t, x)."""
-    evaluate(t, x, p, dx, dx, 1.0)
-
-
-@njit(OUT_SIG, **JIT)
-def out(t, x, p, y):
-    """The system's outputs at (t, x)."""
-    evaluate(t, x, p, y, y, 0.0)
 '''

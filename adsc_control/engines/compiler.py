@@ -11,7 +11,9 @@ system. `pack` forms a run's data vector p.
 Kernels are compiled alone (numba caches them beside their modules), so
 a new diagram of known kinds compiles only its own glue, which calls
 them; the user's functions are compiled into the glue, with bounds
-checks (an index past an array raises IndexError, as in Python).
+checks (an index past an array raises IndexError, as in Python), and
+those of this package's own modules (the paper's plants) are cached
+alone too (`ours`).
 
 A cache entry that fails to load (a damaged file) is discarded and
 compiled again, with a `CacheWarning` (`adsc_control.engines.cache`).
@@ -68,12 +70,46 @@ def _with_jitted_helpers(fn, cache, nrt, busy, check):
     scope = dict(fn.__globals__)
     scope.update({name: _jit(h, cache, nrt, busy, check)
                   for name, h in helpers.items()})
+    return _clone(fn, scope, fn.__qualname__)
+
+
+def _clone(fn, scope, qualname):
     clone = types.FunctionType(fn.__code__, scope, fn.__name__,
                                fn.__defaults__, fn.__closure__)
     clone.__kwdefaults__ = fn.__kwdefaults__
-    clone.__qualname__, clone.__module__ = fn.__qualname__, fn.__module__
+    clone.__qualname__, clone.__module__ = qualname, fn.__module__
     clone.__doc__ = fn.__doc__
     return clone
+
+
+def ours(fn, busy=frozenset()):
+    """Whether numba may cache the user's function `fn` on disk.
+
+    True for a plain function of one of this package's modules (the
+    paper's plants, say) that is no closure and calls only such
+    functions: numba's disk cache knows a function by its bytecode and
+    its file's time stamp, not by the values of its globals or of what
+    it calls, so a function of the user's (redefined in a notebook, or
+    reading a global the user changes) is compiled in each process
+    instead.
+    """
+    if isinstance(fn, numba.core.dispatcher.Dispatcher):
+        fn = fn.py_func
+    module = sys.modules.get(getattr(fn, '__module__', None) or '')
+    if not isinstance(fn, types.FunctionType) or fn.__closure__ \
+            or module is None or not getattr(module, '__file__', None) \
+            or module.__name__.split('.')[0] != __name__.split('.')[0]:
+        return False
+    for name in _global_names(fn.__code__, set()):
+        value = fn.__globals__.get(name)
+        if isinstance(value, numba.core.dispatcher.Dispatcher):
+            value = value.py_func
+        if isinstance(value, types.FunctionType) and value is not fn \
+                and value not in busy and not (value.__module__ or '') \
+                .split('.')[0] in _LIBRARIES \
+                and not ours(value, busy | {fn}):
+            return False
+    return True
 
 
 def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
@@ -82,8 +118,11 @@ def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
     Kernels are compiled without reference counting (``nrt=False``: they
     allocate nothing) or bounds checks, and cached on disk by numba; the
     user's functions (``check=True``) keep reference counting (they may
-    allocate), get bounds checks, and are not cached alone (the program
-    that calls them is).
+    allocate) and get bounds checks; they are cached on disk only if
+    `ours` (under a name of their own, ``<qualname>__checked``, so that
+    the checked code and a kernel's unchecked one are two entries), else
+    compiled in each process into the program that calls them (which is
+    cached).
     """
     if isinstance(fn, numba.core.dispatcher.Dispatcher):
         options = fn.targetoptions
@@ -97,6 +136,9 @@ def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
         if fn in busy:
             raise NumbaCompileError(f"{fn.__qualname__} is recursive")
         target = _with_jitted_helpers(fn, cache, nrt, busy | {fn}, check)
+        if check and cache:
+            target = _clone(target, target.__globals__,
+                            fn.__qualname__ + '__checked')
         # explicit either way: a callee inherits the caller's setting
         options = dict(cache=cache, error_model='numpy', _nrt=nrt)
         if check:
@@ -164,7 +206,7 @@ def _explain(layout, error):
         if link.role != 'user':
             continue
         try:
-            _jit(link.obj, False, check=True).compile(
+            _jit(link.obj, ours(link.obj), check=True).compile(
                 tuple(_TYPES[k] for k in link.kinds))
         except NumbaError as exc:
             reason = _reason(exc)
@@ -185,13 +227,21 @@ class Program:
 
     def __init__(self, module, layout, digest):
         self.module, self.layout, self.digest = module, layout, digest
-        self.rhs, self.out = module.rhs, module.out
+        #: The module's ``evaluate``, the function of
+        #: `dopri5.EVAL_SIG` the solver calls.
+        self.f = module.evaluate
 
-    def evaluate(self, t, x, p, dx, y, derivative):
-        """The module's ``evaluate``, called from Python (it compiles
-        on first use, loading from the disk cache)."""
-        return recovering(lambda: self.module.evaluate(t, x, p, dx, y,
-                                                       derivative))
+    def evaluate(self, t, x, p, w, derivative):
+        """``f(t, x, p, w, derivative)``, called from Python."""
+        return recovering(lambda: self.f(t, x, p, w, derivative))
+
+    def rhs(self, t, x, p, dx):
+        """dx/dt at (t, x) into `dx`, called from Python."""
+        self.f(t, x, p, dx, 1.0)
+
+    def out(self, t, x, p, y):
+        """The system's outputs at (t, x) into `y`, called from Python."""
+        self.f(t, x, p, y, 0.0)
 
     def culprit(self, p):
         """(block, callable) of the user's function that was under way
@@ -222,14 +272,15 @@ _BY_SYSTEM = weakref.WeakKeyDictionary()
 
 def _execute(source, path, layout, name):
     """The generated module, run from `source` (the text of `path`):
-    its decorators compile ``rhs`` and ``out``, or load them."""
+    its decorator compiles ``evaluate``, or loads it."""
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     for key, link in layout.links.items():
         if link.role == 'kernel':
             module.__dict__[key] = _jit(link.obj, True, nrt=False)
         elif _compilable(link.obj):
-            module.__dict__[key] = _jit(link.obj, False, check=True)
+            module.__dict__[key] = _jit(link.obj, ours(link.obj),
+                                        check=True)
     sys.modules[name] = module
     try:
         # from the text, not through a .pyc: one file less to go bad

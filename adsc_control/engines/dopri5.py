@@ -12,10 +12,15 @@ helpers `_rk_step`, `_error_norm`, `_select_initial_step` and
 agree with scipy's to rounding (scipy sums its dot products in BLAS, in
 another order), with the same number of right-hand-side evaluations.
 
-The right-hand side and the output function are numba first-class
-functions of one fixed signature, so the solver (`integrate_compiled`,
-which `integrate` calls) is compiled once (and cached on disk) for all
-of them::
+The solver (`integrate_compiled`, which `integrate` calls) takes one
+numba first-class function of one fixed signature, `EVAL_SIG`, so it is
+compiled once (and cached on disk) for all of them:
+``f(t, x, p, w, derivative)`` writes the right-hand side into ``w`` when
+``derivative > 0``, else the outputs (one function, not two: each
+function compiled apart links and emits again every kernel it calls,
+which is most of what a new diagram costs to compile). `solve` takes the
+two as separate functions, the way one writes them, and `evaluation`
+joins them::
 
     from numba import njit
     from adsc_control.engines.dopri5 import RHS_SIG, OUT_SIG, solve
@@ -44,11 +49,12 @@ non-finite trial step that the solver cannot shrink past, a spent
 budget of evaluations, a step size below scipy's limit or a floor given
 by the caller. What was computed up to the last accepted step is kept,
 and kept track of in the ``progress`` array, updated in place as the
-run goes on: if `rhs` or `out` raises (a bounds-checked user function,
+run goes on: if `f` (`rhs` or `out`) raises (a bounds-checked user function,
 say), the caller still knows how many output rows are written, the time
 of the last accepted step and the evaluations made.
 """
 
+import threading
 import warnings
 
 import numpy as np
@@ -58,7 +64,7 @@ from ..exceptions import SolverWarning
 from .cache import recovering
 
 __all__ = ['integrate', 'integrate_compiled', 'solve', 'Solution',
-           'RHS_SIG', 'OUT_SIG', 'no_output', 'SUCCESS', 'STATE_BOUND',
+           'evaluation', 'EVAL_SIG', 'RHS_SIG', 'OUT_SIG', 'no_output', 'SUCCESS', 'STATE_BOUND',
            'NONFINITE', 'BUDGET', 'STEP_TOO_SMALL', 'MESSAGES',
            'PROGRESS', 'ROWS', 'T_ACCEPTED', 'EVALUATIONS', 'STEPS']
 
@@ -106,6 +112,9 @@ _VEC = types.float64[::1]
 RHS_SIG = types.void(types.float64, _VEC, _VEC, _VEC)
 #: ``out(t, x, p, y)``: write the outputs into ``y``.
 OUT_SIG = types.void(types.float64, _VEC, _VEC, _VEC)
+#: ``f(t, x, p, w, derivative)``: dx/dt into ``w`` if ``derivative > 0``,
+#: else the outputs (the one function the solver calls).
+EVAL_SIG = types.void(types.float64, _VEC, _VEC, _VEC, types.float64)
 
 # ------------------------------------------- RK45 (scipy's rk.py, verbatim)
 SAFETY = 0.9
@@ -244,7 +253,7 @@ def _combine(K, w, m, out):
 
 
 @njit(**_INLINE)
-def _select_initial_step(rhs, t0, y0, p, t_bound, max_step, f0, direction,
+def _select_initial_step(f, t0, y0, p, t_bound, max_step, f0, direction,
                          rtol, atol, y1, f1, scaled):
     """Empirically select a good initial step (scipy, one rhs call).
 
@@ -270,7 +279,7 @@ def _select_initial_step(rhs, t0, y0, p, t_bound, max_step, f0, direction,
     h0 = _py_min(h0, interval_length)
     for i in range(n):
         y1[i] = y0[i] + h0 * direction * f0[i]
-    rhs(t0 + h0 * direction, y1, p, f1)
+    f(t0 + h0 * direction, y1, p, f1, 1.0)
     for i in range(n):
         scaled[i] = (f1[i] - f0[i]) / (atol[i] + abs(y0[i]) * rtol)
     d2 = _rms_norm(scaled) / h0
@@ -285,7 +294,7 @@ def _select_initial_step(rhs, t0, y0, p, t_bound, max_step, f0, direction,
 
 
 @njit(**_INLINE)
-def _rk_step(rhs, t, y, p, h, K, y_stage, y_new):
+def _rk_step(f, t, y, p, h, K, y_stage, y_new):
     """Perform a single Runge-Kutta step (scipy's ``rk_step``).
 
     On entry ``K[0]`` holds f(t, y); on exit ``K[1..6]`` hold the
@@ -297,11 +306,11 @@ def _rk_step(rhs, t, y, p, h, K, y_stage, y_new):
         _combine(K, A[s], s, y_stage)            # dy = K[:s].T @ a[:s]
         for i in range(n):
             y_stage[i] = y[i] + y_stage[i] * h   # y + dy * h
-        rhs(t + C[s] * h, y_stage, p, K[s])
+        f(t + C[s] * h, y_stage, p, K[s], 1.0)
     _combine(K, B, N_STAGES, y_new)              # K[:-1].T @ B
     for i in range(n):
         y_new[i] = y[i] + h * y_new[i]
-    rhs(t + h, y_new, p, K[N_STAGES])
+    f(t + h, y_new, p, K[N_STAGES], 1.0)
 
 
 @njit(**_INLINE)
@@ -354,13 +363,47 @@ def no_output(t, x, p, y):
     return
 
 
+_EVALUATIONS = {}                 # (rhs, out) -> their `EVAL_SIG` function
+_EVALUATIONS_LOCK = threading.Lock()
+
+
+def evaluation(rhs, out=None):
+    """The one function of `EVAL_SIG` that calls `rhs` or `out`.
+
+    Parameters
+    ----------
+    rhs : numba dispatcher compiled for `RHS_SIG`
+        ``rhs(t, x, p, dx)``.
+    out : numba dispatcher compiled for `OUT_SIG`, or None
+        ``out(t, x, p, y)``; None for `no_output`.
+
+    Returns
+    -------
+    numba dispatcher
+        ``f(t, x, p, w, derivative)``: ``rhs(t, x, p, w)`` if
+        ``derivative > 0``, else ``out(t, x, p, w)``; compiled once per
+        pair in a process (not on disk: it is a closure over them).
+    """
+    out = no_output if out is None else out
+    with _EVALUATIONS_LOCK:
+        f = _EVALUATIONS.get((rhs, out))
+        if f is None:
+            def f(t, x, p, w, derivative):
+                if derivative > 0.0:
+                    rhs(t, x, p, w)
+                else:
+                    out(t, x, p, w)
+            f = _EVALUATIONS[rhs, out] = njit(
+                EVAL_SIG, error_model='numpy')(f)
+        return f
+
+
 # ------------------------------------------------------------ the solver
-_FN_RHS = types.FunctionType(RHS_SIG)
-_FN_OUT = types.FunctionType(OUT_SIG)
+_FN = types.FunctionType(EVAL_SIG)
 _RESULT = types.Tuple((types.int64, types.int64, types.int64,
                        types.float64, types.float64))
 INTEGRATE_SIG = _RESULT(
-    _FN_RHS, _FN_OUT,                          # rhs, out
+    _FN,                                       # f
     types.float64, types.float64,              # t0, t_end
     _VEC, _VEC, _VEC,                          # x0, p, tout
     types.float64, _VEC,                       # rtol, atol
@@ -373,27 +416,26 @@ INTEGRATE_SIG = _RESULT(
 
 
 @_compiled(INTEGRATE_SIG)
-def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
+def integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
                        max_step, first_step, h_min, state_bound, max_evals,
                        xs, ys, x_end, progress, steps_t, steps_y):
-    """Integrate x' = rhs(t, x; p) from t0 to t_end, as scipy's RK45.
+    """Integrate x' = f(t, x; p) from t0 to t_end, as scipy's RK45.
 
     The compiled solver: `integrate` with a `progress` array always
     given (callable from nopython code).
 
     Parameters
     ----------
-    rhs : numba function of signature `RHS_SIG`
-        ``rhs(t, x, p, dx)`` writes the derivative into ``dx``.
-    out : numba function of signature `OUT_SIG`
-        ``out(t, x, p, y)`` writes the outputs at (t, x) into ``y``
-        (`no_output` when there are none).
+    f : numba function of signature `EVAL_SIG`
+        ``f(t, x, p, w, 1.0)`` writes the derivative into ``w``;
+        ``f(t, x, p, w, 0.0)`` writes the outputs at (t, x) into ``w``
+        (`evaluation` makes one from two functions).
     t0, t_end : float
         Start and end of the segment (t_end < t0 integrates backwards).
     x0 : ndarray, shape (n,)
         State at t0.
     p : ndarray
-        Parameters, passed to `rhs` and `out` untouched.
+        Parameters, passed to `f` untouched.
     tout : ndarray, shape (m,)
         Output times within [t0, t_end], ordered from t0 towards t_end.
     rtol : float
@@ -423,7 +465,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
         Written as the run goes on: ``progress[ROWS]`` the rows of `xs`
         and `ys` written, ``progress[T_ACCEPTED]`` the time of the last
         accepted step, ``progress[EVALUATIONS]`` the rhs evaluations of
-        the calls and steps completed: what is known if `rhs` or `out`
+        the calls and steps completed: what is known if `f`
         raises; ``progress[STEPS]`` the accepted steps recorded.
     steps_t : ndarray, shape (k,)
         Written: the time of each accepted step, while there is room
@@ -492,18 +534,18 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
     elif max_evals < 1:
         status = BUDGET
     else:
-        rhs(t, y, p, K[0])
+        f(t, y, p, K[0], 1.0)
         nfev = 1
         progress[EVALUATIONS] = 1.0
         while filled < m and direction * (tout[filled] - t0) <= 0.0:
             _copy(y, xs[filled])
-            out(tout[filled], xs[filled], p, ys[filled])
+            f(tout[filled], xs[filled], p, ys[filled], 0.0)
             filled += 1
             progress[ROWS] = filled
         if t0 == t_end or n == 0:
             t = t_end
             while filled < m:                 # n = 0: outputs of t alone
-                out(tout[filled], xs[filled], p, ys[filled])
+                f(tout[filled], xs[filled], p, ys[filled], 0.0)
                 filled += 1
                 progress[ROWS] = filled
             status = SUCCESS
@@ -515,7 +557,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
             status = BUDGET
         else:
             h_abs = _select_initial_step(
-                rhs, t, y, p, t_end, max_step, K[0], direction, rtol,
+                f, t, y, p, t_end, max_step, K[0], direction, rtol,
                 atol_v, y_stage, K[1], y_new)
             nfev += 1
             progress[EVALUATIONS] = nfev
@@ -548,7 +590,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
             h = t_new - t
             h_abs = abs(h)
 
-            _rk_step(rhs, t, y, p, h, K, y_stage, y_new)
+            _rk_step(f, t, y, p, h, K, y_stage, y_new)
             nfev += N_STAGES
             progress[EVALUATIONS] = nfev
             error_norm, finite = _error_norm(K, h, y, y_new, rtol, atol_v,
@@ -586,7 +628,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
                     _dense_coefficients(K, Q)
                     have_q = True
                 _dense_output(tk, t, h, y, Q, xs[filled])
-            out(tk, xs[filled], p, ys[filled])
+            f(tk, xs[filled], p, ys[filled], 0.0)
             filled += 1
             progress[ROWS] = filled
 
@@ -597,7 +639,7 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
         progress[T_ACCEPTED] = t
         if recorded < steps_t.size:
             steps_t[recorded] = t
-            out(t, y, p, steps_y[recorded])
+            f(t, y, p, steps_y[recorded], 0.0)
             recorded += 1
             progress[STEPS] = recorded
         if _max_abs(y) > state_bound:
@@ -609,10 +651,10 @@ def integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
     return status, nfev, filled, t, h_abs
 
 
-def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
+def integrate(f, t0, t_end, x0, p, tout, rtol, atol, max_step,
               first_step, h_min, state_bound, max_evals, xs, ys, x_end,
               progress=None, steps_t=None, steps_y=None):
-    """Integrate x' = rhs(t, x; p) from t0 to t_end, as scipy's RK45.
+    """Integrate x' = f(t, x; p) from t0 to t_end, as scipy's RK45.
 
     `integrate_compiled` (see it for the parameters and the returns),
     whose `progress` array is optional here: None gives a private one,
@@ -623,7 +665,7 @@ def integrate(rhs, out, t0, t_end, x0, p, tout, rtol, atol, max_step,
         progress = np.empty(PROGRESS)
     if steps_t is None:
         steps_t, steps_y = _NO_STEPS, np.empty((0, ys.shape[1]))
-    return integrate_compiled(rhs, out, t0, t_end, x0, p, tout, rtol, atol,
+    return integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
                               max_step, first_step, h_min, state_bound,
                               max_evals, xs, ys, x_end, progress, steps_t,
                               steps_y)
@@ -753,7 +795,7 @@ def solve(rhs, out, t0, t_end, x0, p, tout, ny, rtol=1e-3, atol=1e-6,
     ys = np.full((tout.size, int(ny)), np.nan)
     x_end = np.empty(n)
     status, nfev, k, t, h = integrate(
-        rhs, out, t0, t_end, x0, p, tout, float(rtol), atol,
+        evaluation(rhs, out), t0, t_end, x0, p, tout, float(rtol), atol,
         float(max_step), float(first_step), float(h_min),
         float(state_bound), int(max_evals), xs, ys, x_end)
     return Solution(tout[:k], xs[:k], ys[:k], status, nfev, t, x_end, h)

@@ -15,8 +15,9 @@ scipy's RK45, compiled), on a right-hand side generated for the diagram
 2. the module generated for the diagram (`adsc_control.engines.
    compiler`), one per hash of what shapes its code, is written once to
    the cache directory (`adsc_control.engines.cache`), imported, and its
-   ``rhs`` and ``out`` compiled for `dopri5.RHS_SIG` with numba's disk
-   cache, so that a fresh process loads them instead of compiling;
+   one function ``evaluate`` (right-hand side and outputs) compiled for
+   `dopri5.EVAL_SIG` with numba's disk cache, so that a fresh process
+   loads it instead of compiling;
 3. each run packs the parameters (merged as python-control merges them,
    after a block's `Block.local_params`), the fault onset and the other
    data into the vector ``p``: other values recompile nothing.
@@ -201,8 +202,7 @@ class NumbaEngine:
     def leaf_inputs(self, t, x):
         """Each leaf's input vector at (t, x), in leaf order."""
         p, y = self.p, np.empty(self.sys.noutputs)
-        self.program.evaluate(float(t), np.array(x, dtype=float), p, y, y,
-                              0.0)
+        self.program.evaluate(float(t), np.array(x, dtype=float), p, y, 0.0)
         r = self.program.layout.region('Y')
         u = self.diagram.inputs @ p[int(p[r]):int(p[r + 1])]
         return [u[s] for s in self.diagram.input_slices]
@@ -275,7 +275,7 @@ class NumbaEngine:
             steps_t, steps_y = self._step_arrays(allowed)
             try:
                 status, nfev, k, t, h = dopri5.integrate(
-                    self.program.rhs, self.program.out, t, t1, x, self.p,
+                    self.program.f, t, t1, x, self.p,
                     tout[filled:], self.rtol, self.atol, self.max_step,
                     first or 0.0, 0.0, float(state_bound), int(allowed),
                     X[filled:], Y[filled:], x_end, progress, steps_t,
