@@ -7,10 +7,43 @@ argument and the offending value, in python-control's style.
 import inspect
 import math
 import numbers
+import threading
+import warnings
 
 import numpy as np
 
+from .exceptions import ParameterWarning
+
 __all__ = []
+
+class _Given(threading.local):
+    """How many `parameter_warning` a thread has given."""
+
+    def __init__(self):
+        self.count = 0
+
+    def add(self):
+        self.count += 1
+
+
+_GIVEN = _Given()
+
+
+def parameter_warning(message, stacklevel=1):
+    """``warnings.warn(message, ParameterWarning)``, counted per thread.
+
+    A block's check warns through this, so that `warnings_given` tells a
+    run whose checks warned: `adsc_control.simulation` checks such
+    parameters again at the next run, where it would skip the checks of
+    parameters seen before.
+    """
+    _GIVEN.add()
+    warnings.warn(message, ParameterWarning, stacklevel=stacklevel + 1)
+
+
+def warnings_given():
+    """How many `parameter_warning` this thread has given."""
+    return _GIVEN.count
 
 
 def finite_float(name, value):

@@ -40,8 +40,8 @@ import numpy as np
 
 import control
 
-from ._validate import (finite_float, nonnegative_float, positive_float,
-                        time_function)
+from ._validate import (finite_float, nonnegative_float, parameter_warning,
+                        positive_float, time_function)
 from .blocks import Block, Kernel
 from .exceptions import ParameterWarning
 
@@ -160,8 +160,8 @@ def _check_rho(rho, stacklevel):
     """ρ as a positive float; a warning when it exceeds 1."""
     rho = positive_float("rho", rho)
     if rho > 1:
-        warnings.warn(f"rho = {rho} > 1: the paper assumes 0 < rho <= 1",
-                      ParameterWarning, stacklevel=stacklevel + 1)
+        parameter_warning(f"rho = {rho} > 1: the paper assumes 0 < rho <= 1",
+                          stacklevel=stacklevel + 1)
     return rho
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 import control
 
+from ._validate import warnings_given
 from .blocks import Block
 from .exceptions import ParameterWarning
 from .engines import ENGINES, runner as engine_runner
@@ -485,12 +486,26 @@ def _prepare(sys, params, T, extra):
     the run, resets by time)."""
     diagram = flatten(sys)              # a single block is one leaf
     merged = diagram.leaf_params(params)
-    for leaf, p in zip(diagram.leaves, merged):
-        if isinstance(leaf, Block):     # every run: a check may warn
-            leaf.check_params(leaf.local_params(p))
     token = diagram.params_token(params)
+
+    def check():
+        given = warnings_given()
+        for leaf, p in zip(diagram.leaves, merged):
+            if isinstance(leaf, Block):
+                leaf.check_params(leaf.local_params(p))
+        if warnings_given() != given:
+            raise _Warned               # not kept: checked again next run
+
+    try:                                # once per parameter snapshot
+        diagram.remember('checked', token, check)
+    except _Warned:
+        pass
     cuts, resets = _events(diagram, merged, T[0], T[-1], extra, token)
     return diagram, token, cuts, resets
+
+
+class _Warned(Exception):
+    """A block's check gave a `ParameterWarning` (`_prepare`)."""
 
 
 class _Run:

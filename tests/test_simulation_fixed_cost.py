@@ -6,8 +6,10 @@ event times) on the flattened diagram, under an exact snapshot of those
 values (`Diagram.params_token`), and by handing the engine's own result
 arrays to the response. These tests check that nothing kept is served
 stale (a value changed in place, a changed system), that nothing kept
-is shared as mutable state, that every check still runs on every call,
-and that the response is the one `control.TimeResponseData` would build.
+is shared as mutable state, that the blocks' checks run once per
+parameter snapshot but again after an error or a warning (every call
+that should warn, warns), and that the response is the one
+`control.TimeResponseData` would build.
 """
 
 import copy
@@ -178,9 +180,34 @@ def test_threads_sharing_a_loop(case):
     assert flatten(loop).memo                    # kept, and never stale
 
 
-# -- every check, every call --------------------------------------------------
+# -- the checks ------------------------------------------------------------------
 
-def test_the_blocks_checks_run_on_every_call(case):
+def _counted_decay(calls):
+    """x' = -k x, whose check of k counts its calls."""
+    def validate(params):
+        calls.append(params['k'])
+        if not params['k'] > 0:
+            raise ValueError(f"k must be positive; got {params['k']!r}")
+    return ac.Block(lambda t, x, u, params: [-params['k'] * x[0]], None,
+                    states=1, inputs=0, outputs=1, params={'k': 2.0},
+                    validate=validate, name='decay')
+
+
+def test_the_checks_run_once_per_parameter_snapshot():
+    calls = []
+    loop = _counted_decay(calls)
+    runs = [dict(), dict(), dict(k=3.0), dict(k=3.0), dict(), dict(k=2.0)]
+    for params in runs:
+        ac.simulate(loop, T[:3], [0.0], params=params, engine='python')
+    # three snapshots (none given, k = 3 given, k = 2 given), once each
+    assert calls == [2.0, 3.0, 2.0]
+    for _ in range(2):                  # an error is checked every time
+        with pytest.raises(ValueError, match="k must be positive"):
+            ac.simulate(loop, T[:3], [0.0], params={'k': -1.0})
+    assert calls[3:] == [-1.0, -1.0]
+
+
+def test_the_blocks_checks_run_on_every_call_that_warns(case):
     loop = ac.adsc_closed_loop(case.plant, faults.actuator_fault(
         rho=0.5, t1=1.0), case.reference, case.design)
     x0 = np.zeros(loop.nstates)

@@ -8,6 +8,8 @@ failure), a NaN tolerance makes every step fail, a step size of 0 loops.
 its value, in python-control's style.
 """
 
+import math
+
 import numpy as np
 from scipy.integrate import OdeSolver
 
@@ -40,6 +42,8 @@ def _numbers(key, value):
 
 def _tolerance(key, value, nstates):
     """rtol or atol: positive, finite, a scalar or one per state."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return                              # the common case, at once
     tol = _numbers(key, value)
     if tol.ndim > 1 or (tol.ndim == 1 and tol.shape != (nstates,)):
         raise ValueError(f"solve_ivp_kwargs[{key!r}] must be a number or "
@@ -59,6 +63,8 @@ def _tolerance(key, value, nstates):
 
 def _step(key, value, infinite_ok):
     """max_step or first_step: a positive number."""
+    if type(value) is float and 0.0 < value < math.inf:
+        return                              # the common case, at once
     step = _numbers(key, value)
     if step.ndim:
         raise ValueError(f"solve_ivp_kwargs[{key!r}] must be a number; got "
