@@ -282,7 +282,7 @@ def test_shaped_kernels_against_definition(n_inputs, centers, matrix):
     kern = approx.kernel
     assert (kern.output, kern.update) == fuzzy._shaped_kernels(n_inputs, m)
     assert kern.output.__name__ == f'_approx_kernel_output_{n_inputs}x{m}'
-    output, update = (_jit(f, False, nrt=False)
+    output, update = (_jit(f, False, nrt=False, python=True)
                       for f in (kern.output, kern.update))
     p = np.asarray(kern.pack(approx.params), dtype=float)
     w = np.zeros(kern.scratch(approx.params))

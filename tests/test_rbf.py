@@ -279,7 +279,8 @@ def test_kernel_equals_callbacks_pointwise(compiled, normalize, matrix):
         pytest.importorskip('numba')
         # as the engine compiles a kernel: with the helpers it calls
         from adsc_control.engines.compiler import _jit
-        output, update = _jit(output, cache=False), _jit(update, cache=False)
+        output, update = (_jit(f, cache=False, python=True)
+                          for f in (output, update))
     n = 2 if matrix else 3          # N = 25 or 125 weights
     N = 5 ** n
     Phi = (40.0 * np.eye(N) + np.eye(N, k=1) + np.eye(N, k=-1)) if matrix \

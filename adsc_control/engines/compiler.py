@@ -49,6 +49,16 @@ _LIBRARIES = ('numpy', 'scipy', 'numba', 'math', 'cmath', 'builtins',
               'llvmlite')
 
 
+#: The kernels and their helpers are called from compiled code only: no
+#: wrapper to call them from Python (``no_cpython_wrapper``) or as a C
+#: function pointer (``no_cfunc_wrapper``). numba lowers both for every
+#: function it compiles, which is about 2 s of a cold first compile of
+#: Case 1 (issue 19). njit's options, kept only where this numba has them.
+_NO_WRAPPERS = {name: True for name in ('no_cpython_wrapper',
+                                        'no_cfunc_wrapper')
+                if hasattr(numba.core.cpu.CPUTargetOptions, name)}
+
+
 def _global_names(code, names):
     names.update(code.co_names)
     for const in code.co_consts:
@@ -112,17 +122,19 @@ def ours(fn, busy=frozenset()):
     return True
 
 
-def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
+def _jit(fn, cache, nrt=True, busy=frozenset(), check=False, python=False):
     """A numba dispatcher of `fn` (and of the functions it calls).
 
     Kernels are compiled without reference counting (``nrt=False``: they
-    allocate nothing) or bounds checks, and cached on disk by numba; the
+    allocate nothing), bounds checks or wrappers (`_NO_WRAPPERS`: they
+    are called from compiled code only), and cached on disk by numba; the
     user's functions (``check=True``) keep reference counting (they may
     allocate) and get bounds checks; they are cached on disk only if
     `ours` (under a name of their own, ``<qualname>__checked``, so that
     the checked code and a kernel's unchecked one are two entries), else
     compiled in each process into the program that calls them (which is
-    cached).
+    cached). ``python=True`` keeps the wrapper that calls `fn` itself
+    from Python (a test's call of a kernel), not cached.
     """
     if isinstance(fn, numba.core.dispatcher.Dispatcher):
         options = fn.targetoptions
@@ -130,7 +142,7 @@ def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
                 not check or 'boundscheck' in options):
             return fn
         fn = fn.py_func     # else it would inherit the caller's _nrt=False
-    key = (fn, cache, nrt, check)
+    key = (fn, cache, nrt, check, python)
     disp = _JITTED.get(key)
     if disp is None:
         if fn in busy:
@@ -141,6 +153,10 @@ def _jit(fn, cache, nrt=True, busy=frozenset(), check=False):
                             fn.__qualname__ + '__checked')
         # explicit either way: a callee inherits the caller's setting
         options = dict(cache=cache, error_model='numpy', _nrt=nrt)
+        if python:
+            options['cache'] = False
+        elif not check:
+            options.update(_NO_WRAPPERS)
         if check:
             options['boundscheck'] = True
         disp = _JITTED[key] = numba.njit(**options)(target)
