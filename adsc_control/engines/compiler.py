@@ -157,6 +157,8 @@ def _jit(fn, cache, nrt=True, busy=frozenset(), check=False, python=False):
             options['cache'] = False
         elif not check:
             options.update(_NO_WRAPPERS)
+        elif 'no_cfunc_wrapper' in _NO_WRAPPERS:   # called by its name
+            options['no_cfunc_wrapper'] = True
         if check:
             options['boundscheck'] = True
         disp = _JITTED[key] = numba.njit(**options)(target)

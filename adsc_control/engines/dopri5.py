@@ -59,6 +59,7 @@ import warnings
 
 import numpy as np
 from numba import njit, types
+from numba.core.cpu import CPUTargetOptions
 
 from ..exceptions import SolverWarning
 from .cache import recovering
@@ -159,12 +160,23 @@ PT = np.ascontiguousarray(P.T)    # P by columns, for the loops below
 _JIT = dict(cache=True, error_model='numpy')
 
 
-def _compiled(sig):
-    """``njit(sig, **_JIT)``, compiled now: from numba's disk cache, or
-    again if its entry there is damaged (`cache.recovering`)."""
+def _compiled(sig, **options):
+    """``njit(sig, **_JIT, **options)``, compiled now: from numba's disk
+    cache, or again if its entry there is damaged (`cache.recovering`)."""
     def decorate(fn):
-        return recovering(lambda: njit(sig, **_JIT)(fn))
+        return recovering(lambda: njit(sig, **_JIT, **options)(fn))
     return decorate
+
+
+#: For a function called only from compiled code (`_combine`,
+#: `_dense_output`) no wrapper to call it from Python or through a C
+#: pointer (njit's options, where this numba has them), and for one called
+#: from Python only (`integrate_compiled`) no C pointer: numba lowers each
+#: wrapper it is not told to leave out.
+_INNER = {name: True for name in ('no_cpython_wrapper', 'no_cfunc_wrapper')
+          if hasattr(CPUTargetOptions, name)}
+_OUTER = {name: value for name, value in _INNER.items()
+          if name == 'no_cfunc_wrapper'}
 
 
 # --------------------------------------------------------------- helpers
@@ -235,7 +247,7 @@ def _copy(src, dst):
         dst[i] = src[i]
 
 
-@_compiled(types.void(_MAT, _ROW, types.int64, _VEC))
+@_compiled(types.void(_MAT, _ROW, types.int64, _VEC), **_INNER)
 def _combine(K, w, m, out):
     """out = K[:m].T @ w[:m], summed in the order j = 0, 1, .., m-1.
 
@@ -344,7 +356,7 @@ def _dense_coefficients(K, Q):
 
 
 @_compiled(types.void(types.float64, types.float64, types.float64, _VEC,
-                     _MAT, _VEC))
+                     _MAT, _VEC), **_INNER)
 def _dense_output(t, t_old, h, y_old, Q, y):
     """RK45's quartic interpolant at t (``RkDenseOutput._call_impl``)."""
     x = (t - t_old) / h
@@ -415,7 +427,7 @@ INTEGRATE_SIG = _RESULT(
     _VEC, types.float64[:, ::1])               # steps_t, steps_y
 
 
-@_compiled(INTEGRATE_SIG)
+@_compiled(INTEGRATE_SIG, **_OUTER)
 def integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
                        max_step, first_step, h_min, state_bound, max_evals,
                        xs, ys, x_end, progress, steps_t, steps_y):
