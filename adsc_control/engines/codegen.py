@@ -44,7 +44,7 @@ __all__ = ['LeafSpec', 'Layout', 'Link', 'NumbaCompileError', 'generate',
            'argument_kinds', 'VERSION', 'STATUS']
 
 #: Bumped when the generated code changes shape: old files are not reused.
-VERSION = '9'
+VERSION = '10'
 
 
 class NumbaCompileError(TypeError):
@@ -321,8 +321,16 @@ def _regions(L):
 
 def _region(r):
     """Source of region r of p (inline: a call with a literal argument
-    would be compiled once per value)."""
-    return f'p[int(p[{r}]):int(p[{r + 1}])]'
+    would be compiled once per value). ``np.intp(v)`` is a cast, where
+    ``int(v)`` compiles numba's overload of int."""
+    return f'p[np.intp(p[{r}]):np.intp(p[{r + 1}])]'
+
+
+def _part(array, a, b):
+    """Source of ``array[a:b]``, or of the module's empty array ``E`` if
+    it is empty: each slice is a couple of hundred lines of LLVM IR to
+    compile, whatever its size (issue 19)."""
+    return f'{array}[{a}:{b}]' if b > a else 'E'
 
 
 def _comment(text):
@@ -369,11 +377,12 @@ def generate(diagram, specs, title=''):
         fed = set(diagram.feedthrough[k])
         b = f'b{k}'                             # the block's local names
         if view is not None:
-            u_expr, reread = f'Y[{view}]', []
+            lo, hi = map(int, view.split(':'))
+            u_expr, reread = _part('Y', lo, hi), []
         else:
             a = nu
             nu += rows.shape[0]
-            u_expr = f'U[{a}:{nu}]'
+            u_expr = _part('U', a, nu)
             reread = [f'        U[{a + j}] = {_linear(row, "Y")}'
                       f'   # not fed through: read again'
                       for j, row in enumerate(rows) if j not in fed]
@@ -384,7 +393,8 @@ def generate(diagram, specs, title=''):
         if view is None:
             sig += [f'    U[{a + j}] = {_linear(row, "Y")}'
                     for j, row in enumerate(rows)]
-        sig.append(f'    {b}x, {b}u = x[{xs.start}:{xs.stop}], {u_expr}')
+        sig.append(f'    {b}x, {b}u = {_part("x", xs.start, xs.stop)}, '
+                   f'{u_expr}')
         if leaf.nstates:
             upd.append('        ' + head)
             upd += reread
@@ -400,7 +410,7 @@ def generate(diagram, specs, title=''):
                 sig.append('    ' + traced(spec.name,
                                           _label(spec.outfcn, 'outfcn')))
                 sig.append(f'    {fn}_into(t, {b}x, {b}u, '
-                           f'Y[{ys.start}:{ys.stop}])')
+                           f'{_part("Y", ys.start, ys.stop)})')
             if leaf.nstates:
                 fn = names.bind(spec.updfcn, f'{b}_updfcn', 'user',
                                 f"the updfcn of block '{spec.name}'",
@@ -414,7 +424,7 @@ def generate(diagram, specs, title=''):
         kern = spec.kernel
         c0, nc = nc, nc + len(kern.calls)
         sig.append(f'    {b}p, {b}w = {_region(k)}, {_region(L + k)}')
-        sig.append(f'    {b}c = C[{c0}:{nc}]')
+        sig.append(f'    {b}c = {_part("C", c0, nc)}')
         for j, (fn, expr) in enumerate(kern.calls):
             base = fn.func if isinstance(fn, functools.partial) else fn
             label = getattr(base, '__name__', repr(base))
@@ -443,7 +453,7 @@ def generate(diagram, specs, title=''):
             members.append(k)
             memo = f', Z{g}'
         sig.append(f'    {out}(t, {b}x, {b}u, {b}p, {b}c, {b}w, '
-                   f'Y[{ys.start}:{ys.stop}]{memo})')
+                   f'{_part("Y", ys.start, ys.stop)}{memo})')
         if leaf.nstates:
             fn = names.bind(kern.update, kern.update.__name__.lstrip('_'),
                             'kernel', f"the update kernel of '{spec.name}'")
@@ -515,6 +525,7 @@ def evaluate(t, x, p, w, derivative):
     Y = {Y}
     U = {U}
     C = {C}
+    E = C[0:0]          # the empty x, u or c of a block: one slice less
 {status}{outputs}
     if derivative > 0.0:
 {updates}
