@@ -50,8 +50,16 @@ def engine_with_steps():
     return 'numba' if getattr(resp, 'steps', None) is not None else 'python'
 
 
-#: The engine of the explorers below.
-ENGINE = engine_with_steps()
+#: The engine of the explorers below: set before this module's first test
+#: (`_engine`), not at import, so that collecting the suite compiles nothing
+#: (each pytest-xdist worker collects every module).
+ENGINE = None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _engine():
+    global ENGINE
+    ENGINE = engine_with_steps()
 
 
 @pytest.fixture(scope="module")
