@@ -40,8 +40,10 @@ from numba import njit
 _T0 = time.perf_counter()
 from adsc_control.engines import dopri5  # noqa: E402
 from adsc_control.engines.dopri5 import (OUT_SIG, RHS_SIG, SUCCESS,  # noqa
-                                         MESSAGES, integrate,
-                                         integrate_compiled)
+                                         MESSAGES, integrate)
+#: The compiled solver (on release 0.2.0, which `bench_release.py` runs this
+#: file on, `integrate` itself)
+integrate_compiled = getattr(dopri5, 'integrate_compiled', integrate)
 _T1 = time.perf_counter()
 
 # ------------------------------------------------------------ parameters
@@ -138,8 +140,8 @@ def _laws(t, z, p):
     return S1, S2, S3, r1, r2, r3, dy2, dy3, alpha, u, v, yd
 
 
-@njit(RHS_SIG, **_JIT)
-def rhs(t, z, p, dz):
+@njit(inline='always', **_JIT)
+def _rhs(t, z, p, dz):
     """Right-hand side of the whole Case 1 closed loop."""
     x1, x2, x3 = z[0], z[1], z[2]
     S1, S2, S3, r1, r2, r3, dy2, dy3, alpha, u, v, yd = _laws(t, z, p)
@@ -162,8 +164,8 @@ def rhs(t, z, p, dz):
     dz[IY + 2] = S3 * alpha - p[PI3] * z[IY + 2]
 
 
-@njit(OUT_SIG, **_JIT)
-def out(t, z, p, y):
+@njit(inline='always', **_JIT)
+def _out(t, z, p, y):
     """Outputs y, yd, e, u, v, delta_hat."""
     S1, S2, S3, r1, r2, r3, dy2, dy3, alpha, u, v, yd = _laws(t, z, p)
     y[0] = z[0]
@@ -174,14 +176,26 @@ def out(t, z, p, y):
     y[5] = z[IY + 2]
 
 
+@njit(RHS_SIG, **_JIT)
+def rhs(t, z, p, dz):
+    """Right-hand side of the whole Case 1 closed loop."""
+    _rhs(t, z, p, dz)
+
+
+@njit(OUT_SIG, **_JIT)
+def out(t, z, p, y):
+    """Outputs y, yd, e, u, v, delta_hat."""
+    _out(t, z, p, y)
+
+
 if hasattr(dopri5, 'EVAL_SIG'):
     @njit(dopri5.EVAL_SIG, **_JIT)
     def evaluate(t, z, p, w, derivative):
-        """`rhs` or `out`: the one function the solver calls."""
+        """`rhs` or `out`, inlined: the one function the solver calls."""
         if derivative > 0.0:
-            rhs(t, z, p, w)
+            _rhs(t, z, p, w)
         else:
-            out(t, z, p, w)
+            _out(t, z, p, w)
 
     #: What `integrate` takes: the one function...
     SOLVER_FUNCTIONS = (evaluate,)
