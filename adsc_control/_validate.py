@@ -16,6 +16,7 @@ from .exceptions import ParameterWarning
 
 __all__ = []
 
+
 class _Given(threading.local):
     """How many `parameter_warning` a thread has given."""
 

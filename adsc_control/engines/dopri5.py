@@ -14,7 +14,7 @@ another order), with the same number of right-hand-side evaluations.
 
 The solver (`integrate_compiled`, which `integrate` calls) takes one
 numba first-class function of one fixed signature, `EVAL_SIG`, so it is
-compiled once (and cached on disk) for all of them:
+compiled once (and cached on disk) for every system:
 ``f(t, x, p, w, derivative)`` writes the right-hand side into ``w`` when
 ``derivative > 0``, else the outputs (one function, not two: each
 function compiled apart links and emits again every kernel it calls,
@@ -49,8 +49,8 @@ non-finite trial step that the solver cannot shrink past, a spent
 budget of evaluations, a step size below scipy's limit or a floor given
 by the caller. What was computed up to the last accepted step is kept,
 and kept track of in the ``progress`` array, updated in place as the
-run goes on: if `f` (`rhs` or `out`) raises (a bounds-checked user function,
-say), the caller still knows how many output rows are written, the time
+run goes on: if `f` raises (a bounds-checked user function, say), the
+caller still knows how many output rows are written, the time
 of the last accepted step and the evaluations made.
 """
 
@@ -65,8 +65,9 @@ from ..exceptions import SolverWarning
 from .cache import recovering
 
 __all__ = ['integrate', 'integrate_compiled', 'solve', 'Solution',
-           'evaluation', 'EVAL_SIG', 'RHS_SIG', 'OUT_SIG', 'no_output', 'SUCCESS', 'STATE_BOUND',
-           'NONFINITE', 'BUDGET', 'STEP_TOO_SMALL', 'MESSAGES',
+           'evaluation', 'EVAL_SIG', 'RHS_SIG', 'OUT_SIG', 'no_output',
+           'SUCCESS', 'STATE_BOUND', 'NONFINITE', 'BUDGET', 'STEP_TOO_SMALL',
+           'MESSAGES',
            'PROGRESS', 'ROWS', 'T_ACCEPTED', 'EVALUATIONS', 'STEPS']
 
 # ---------------------------------------------------------------- status
