@@ -31,6 +31,22 @@ __all__ = ['FuzzyBasis', 'fuzzy_approximator', 'project_ball']
 _LIMIT = 1e100
 
 
+def _uniform_step(centers, width):
+    """Δ if the centres ascend by the spacing Δ (to 4 ulps) and Δ <= 26 w
+    (so that e^(-(Δ/w)²) stays well inside the doubles): then a row is
+    computed by recurrence (`_kernel_row`); else 0.0."""
+    m = len(centers)
+    if m < 2:
+        return 0.0
+    cmin, cmax = centers[0], centers[-1]
+    step = (cmax - cmin) / (m - 1)
+    slack = 4.0 * np.finfo(float).eps * max(abs(cmin), abs(cmax))
+    if not 0.0 < step <= 26.0 * width or any(
+            abs(c - (cmin + k * step)) > slack for k, c in enumerate(centers)):
+        return 0.0
+    return step
+
+
 class FuzzyBasis:
     """Normalized fuzzy basis ξ(x̄) of a full Gaussian rule grid.
 
@@ -157,7 +173,20 @@ class _Grid:
                                          sorted(self.centers)[1:])),
                   default=width)
         self.reach = 1000.0 * width * (1.0 + width / gap)
+        self.step = _uniform_step(self.centers, width)
         self._local = threading.local()
+
+    def head(self):
+        """The grid's part of an approximator's packed parameters: the
+        head that `_kernel_row` reads (see the layout below)."""
+        m, step = len(self.centers), self.step
+        if step:                    # the recurrence's constants
+            a, b = 2.0 * step * self.inv_w2, step * step * self.inv_w2
+            uniform = [1.0 / step, a, b, math.exp(-2.0 * b)]
+        else:
+            uniform = [0.0, 0.0, 0.0, 0.0]
+        return [float(m), self.inv_w2, self.reach, self.cmin, self.cmax,
+                *uniform, *self.centers]
 
     def __reduce__(self):
         return (_Grid.shared, (tuple(self.centers), self.width))
@@ -271,20 +300,29 @@ class _Approximator:
 
 # -- kernel (engine='numba') --------------------------------------------------
 #
-# p = [n_x, m, M, matrix, η_i, 1/w², reach, c_min, c_max, c_1..c_m,
+# p = [n_x, M, matrix, η_i,                      (the approximator's)
+#      m, 1/w², reach, c_min, c_max, 1/Δ, 2Δ/w², Δ²/w², e^(-2Δ²/w²),
+#      c_1..c_m,                               (the grid's: `_Grid.head`)
 #      θ̂_i^0 (M), Φ_i (1, or M*M row by row)]     matrix: 1.0 if Φ_i is one
+# 1/Δ > 0: the centres ascend by the spacing Δ; 0.0: they do not (then the
+# three after it are 0.0 too)
 # w = [memberships of x_1..x_(n_x) (n_x*m), ξ_i (M), a spare (M/m),
 #      Φ_i's operand (M, if matrix)]
+_CENTERS = 13       # where c_1 is
+
 
 def _kernel_row(x, p, row, m):
     """Normalized memberships of one input at x (as `_Grid.row`)."""
-    centers = p[9:9 + m]
     if x != x:
         for k in range(m):
             row[k] = math.nan
         return
     inv_w2, reach, cmin, cmax = p[5], p[6], p[7], p[8]
     x = min(max(x, cmin - reach), cmax + reach)
+    if p[9] > 0.0:
+        _kernel_row_uniform(x, p, row, m)
+        return
+    centers = p[_CENTERS:_CENTERS + m]
     if x >= cmax:
         cn = cmax
     elif x <= cmin:
@@ -300,8 +338,45 @@ def _kernel_row(x, p, row, m):
         ck = centers[k]
         row[k] = math.exp((cn - ck) * (ck + cn - 2.0 * x) * inv_w2)
         total += row[k]
+    scale = 1.0 / total
     for k in range(m):
-        row[k] = row[k] / total
+        row[k] = row[k] * scale
+
+
+def _kernel_row_uniform(x, p, row, m):
+    """`_kernel_row` for centres c_k = c_n + jΔ (k = n + j), x clipped:
+    with d = x - c_n, c_n the nearest centre, the shifted memberships are
+    e^(-jΔ(jΔ - 2d)/w²), so from c_n outwards each is the last times a
+    ratio that shrinks by e^(-2Δ²/w²) a step: two exponentials a row,
+    whatever m. |d| <= Δ/2 inside the universe and every ratio is < 1
+    outside it: no overflow."""
+    cmin, cmax = p[7], p[8]
+    if x >= cmax:
+        n = m - 1
+    elif x <= cmin:
+        n = 0
+    else:
+        n = min(int((x - cmin) * p[9] + 0.5), m - 1)
+    d = x - p[_CENTERS + n]
+    a, b, q = p[10], p[11], p[12]
+    row[n] = total = 1.0
+    if n < m - 1:               # rightwards: ratio e^((2Δd - Δ²)/w²) first
+        ratio, v = math.exp(a * d - b), 1.0
+        for k in range(n + 1, m):
+            v *= ratio
+            row[k] = v
+            total += v
+            ratio *= q
+    if n > 0:                   # leftwards: ratio e^((-2Δd - Δ²)/w²) first
+        ratio, v = math.exp(-a * d - b), 1.0
+        for k in range(n - 1, -1, -1):
+            v *= ratio
+            row[k] = v
+            total += v
+            ratio *= q
+    scale = 1.0 / total
+    for k in range(m):
+        row[k] = row[k] * scale
 
 
 def _kernel_row_shared(x, p, row, z, m):
@@ -384,16 +459,16 @@ def _approx_update(nx, m, theta, u, p, w, dtheta):
     """dθ̂_i/dt = Φ_i ξ_i S_i - η_i Φ_i (θ̂_i - θ̂_i^0)   (16)/(30)."""
     M = m ** nx
     xi = w[nx * m:nx * m + M]
-    theta0 = p[9 + m:9 + m + M]
-    gain = p[9 + m + M:]
+    theta0 = p[_CENTERS + m:_CENTERS + m + M]
+    gain = p[_CENTERS + m + M:]
     v = w[nx * m + M + M // m:nx * m + 2 * M + M // m]
-    _kernel_theta_rate(xi, u[nx], p[4], theta, theta0, gain, p[3] != 0.0, v,
+    _kernel_theta_rate(xi, u[nx], p[3], theta, theta0, gain, p[2] != 0.0, v,
                        dtheta)
 
 
 def _approx_kernel_output(t, theta, u, p, c, w, y):
     """f̂_i = θ̂_iᵀ ξ_i(x̄_i) (5), any grid (n_x and m read from p)."""
-    _approx_output(int(p[0]), int(p[1]), theta, u, p, w, y, w[:0])
+    _approx_output(int(p[0]), int(p[4]), theta, u, p, w, y, w[:0])
 
 
 def _make_shape(nx, m):
@@ -438,11 +513,9 @@ def _approx_pack(params, *, grid, nx, keys):
     Phi_key, eta_key, theta0_key = keys
     gain = np.asarray(params[Phi_key], dtype=float)
     theta0 = np.asarray(params[theta0_key], dtype=float).reshape(-1)
-    m = len(grid.centers)
-    head = [nx, m, m ** nx, float(gain.ndim > 0), params[eta_key],
-            grid.inv_w2, grid.reach, grid.cmin, grid.cmax]
-    return np.concatenate((head, grid.centers,
-                           np.broadcast_to(theta0, (m ** nx,)),
+    M = len(grid.centers) ** nx
+    head = [nx, M, float(gain.ndim > 0), params[eta_key], *grid.head()]
+    return np.concatenate((head, np.broadcast_to(theta0, (M,)),
                            gain.reshape(-1)))
 
 
@@ -661,11 +734,11 @@ def _papprox_kernel_output(t, theta, u, p, c, w, y):
 
 def _papprox_kernel_update(t, theta, u, p, c, w, dtheta):
     """dθ̂_i/dt = Proj(θ̂_i, Φ_i (ξ_i S_i - η_i (θ̂_i - θ̂_i^0)))."""
-    nx, m, M = int(p[0]), int(p[1]), int(p[2])
-    matrix = p[3] != 0.0
-    S, eta = u[nx], p[4]
-    theta0 = p[9 + m:9 + m + M]
-    gain = p[9 + m + M:p.size - 2]
+    nx, m, M = int(p[0]), int(p[4]), int(p[1])
+    matrix = p[2] != 0.0
+    S, eta = u[nx], p[3]
+    theta0 = p[_CENTERS + m:_CENTERS + m + M]
+    gain = p[_CENTERS + m + M:p.size - 2]
     radius, eps = p[p.size - 2], p[p.size - 1]
     xi = w[nx * m:nx * m + M]
     base = w.size - 3 * M

@@ -55,9 +55,7 @@ def test_the_diagram_is_kept_per_system_and_redone_when_it_changes():
 def _grid_p(basis):
     """The head of an approximator's packed parameters (its grid)."""
     grid = basis._grid
-    m = len(grid.centers)
-    return np.concatenate(([1, m, m, 0.0, 1e-3, grid.inv_w2, grid.reach,
-                            grid.cmin, grid.cmax], grid.centers))
+    return np.array([1, len(grid.centers), 0.0, 1e-3, *grid.head()])
 
 
 @pytest.mark.parametrize('room', [0, 1, 3])

@@ -55,6 +55,51 @@ def test_basis_finite_far_outside(x, corner):
         assert xi[k] == 1.0
 
 
+def _row_by_definition(x, centers, width):
+    """Normalized memberships of one input, in extended precision and
+    shifted by the largest exponent (finite far outside as well)."""
+    c = np.asarray(centers, dtype=np.longdouble)
+    e = -((np.longdouble(x) - c) / np.longdouble(width)) ** 2
+    w = np.exp(e - e.max())
+    return (w / w.sum()).astype(float)
+
+
+_XS = [0.0, 0.3, -1.7, 1.0, -1.0, 2.0, 2.9, 3.0, 3.1, -3.2, 7.5, -40.0,
+       1e3, -1e6, 1e300, -1e300, np.inf, -np.inf]
+
+
+@pytest.mark.parametrize("centers, width, uniform", [
+    (CENTERS, 1.5, True),
+    (np.linspace(-1.0, 1.0, 7), 0.4, True),      # a spacing of 1/3
+    (np.linspace(-3.0, 3.0, 4), 25.0, True),     # Δ << w: all near 1
+    (np.linspace(-3.0, 3.0, 4), 0.08, True),     # Δ = 25 w
+    (np.linspace(-3.0, 3.0, 4), 0.07, False),    # Δ > 26 w: the direct sum
+    (1e6 + np.arange(5.0), 0.8, True),           # far from 0
+    ([-3.0, -0.5, 0.0, 2.5], 1.1, False),        # uneven
+    ([4.0, 2.0, 0.0, -2.0, -4.0], 1.5, False),   # descending
+    ([0.5], 1.0, False)])                        # one centre
+def test_kernel_rows_by_recurrence_and_directly(centers, width, uniform):
+    """A uniform grid's row is computed by recurrence (two exponentials),
+    any other grid's directly; both give the normalized memberships (3)
+    at every x, far outside the universe too (no overflow, no 0/0)."""
+    from adsc_control import fuzzy
+    basis = FuzzyBasis(centers, width, 1)
+    grid, m = basis._grid, len(basis.centers)
+    assert (grid.step > 0.0) is uniform
+    p = np.array([1, m, 0.0, 1e-3, *grid.head()])
+    row = np.empty(m)
+    lo, hi = min(basis.centers), max(basis.centers)
+    for x in _XS + [lo + 0.5 * (hi - lo), lo + 1e-9, hi - 1e-9]:
+        fuzzy._kernel_row(float(x), p, row, m)
+        clipped = min(max(x, lo - grid.reach), hi + grid.reach)
+        np.testing.assert_allclose(
+            row, _row_by_definition(clipped, basis.centers, width),
+            rtol=1e-12, atol=1e-300, err_msg=f"x = {x}")
+        assert row.sum() == pytest.approx(1.0, abs=1e-14)
+    fuzzy._kernel_row(np.nan, p, row, m)
+    assert np.isnan(row).all()
+
+
 def test_membership_matches_gaussian():
     basis = FuzzyBasis(CENTERS, 1.5, 1)
     x = np.linspace(-5, 5, 11)
@@ -263,7 +308,7 @@ def test_projected_kernels_pointwise(projected_loop):
 
 @pytest.mark.parametrize("n_inputs, centers", [
     (1, [-1.0, 0.5, 2.0]), (2, CENTERS), (3, [-3.0, -1.0, 1.0, 3.0]),
-    (4, [-2.0, 0.0, 2.0])])
+    (4, [-2.0, 0.0, 2.0]), (2, [-3.0, -0.5, 0.0, 2.5])])
 @pytest.mark.parametrize("matrix", [False, True])
 def test_shaped_kernels_against_definition(n_inputs, centers, matrix):
     """The kernel compiled for one grid shape (n_x and m constants of the

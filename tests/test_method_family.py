@@ -301,21 +301,29 @@ def test_kernels_pointwise(name):
     assert checked >= 20
 
 
-@pytest.mark.parametrize('name', ['projection', 'saturation', 'held',
-                                  'barrier'])
-def test_engines_agree(name):
-    """At rtol = atol = 1e-9 the numba run is the python run to 1e-6
+@pytest.mark.parametrize('name, tol', [('projection', 1e-11),
+                                       ('saturation', 1e-9), ('held', 1e-9),
+                                       ('barrier', 1e-9)])
+def test_engines_agree(name, tol):
+    """At rtol = atol = `tol` the numba run is the python run to 1e-6
     (relative to max(1, peak |y|)), as in tests/test_engine_numba.py.
 
-    The Nussbaum loop is checked pointwise only (`test_kernels_pointwise`):
-    its high gain N(ζ) makes the run itself move by 4.5e-4 between rtol
-    1e-9 and 1e-11 (measured, numba against numba), so a trajectory
-    comparison at 1e-9 measures the solver, not the engines."""
+    The comparison is made where the solver's own error is well below
+    1e-6, or it measures the solver, not the engines:
+
+    - the projected loop at 1e-11: at 1e-9 its run moves by 1.2e-6
+      between rtol 1e-9 and 1e-11 (measured, python against python), and
+      the last bit of a membership decides which steps are accepted once
+      the projection switches on; at 1e-11 the engines agree to 4e-8;
+    - the Nussbaum loop pointwise only (`test_kernels_pointwise`): its
+      high gain N(ζ) makes the run itself move by 4.5e-4 between rtol
+      1e-9 and 1e-11 (measured, numba against numba)."""
     pytest.importorskip('numba')
     case, x0 = variant_loop(name, t_final=0.6)
     T = case.timepts(0.01)
     runs = [ac.simulate(case.closed_loop, T, x0, engine=e,
-                        solve_ivp_kwargs=TIGHT) for e in ('numba', 'python')]
+                        solve_ivp_kwargs=dict(rtol=tol, atol=tol))
+            for e in ('numba', 'python')]
     rn, rp = runs
     assert rn.success and rp.success
     scale = np.maximum(1.0, np.abs(rp.outputs).max(axis=1))
