@@ -6,6 +6,7 @@ another order). The right-hand sides are compiled once per session (and
 cached on disk), at import of this module.
 """
 
+import math
 import os
 import subprocess
 import sys
@@ -359,6 +360,70 @@ def test_progress_when_the_right_hand_side_raises():
     assert np.all(xs[rows:] == -7.0) and np.all(ys[rows:] == -7.0)
     # two calls to start, then six per step
     assert progress[EVALUATIONS] > 2 and (progress[EVALUATIONS] - 2) % 6 == 0
+
+
+# ----------------------------------------------- outputs at accepted steps
+@njit(dopri5.EVAL_SIG, **JIT)
+def watched_decay(t, x, p, w, derivative):
+    """x' = -x t, outputs x cos t and t. Like a generated `evaluate`, it
+    remembers the point of its last evaluation (p[3:5]); a call with
+    derivative < 0 made at another point, or after outputs, is counted
+    in p[1] (p[0] counts derivative < 0 calls, p[2] those with 0)."""
+    if derivative > 0.0:
+        w[0] = -x[0] * t
+        p[3], p[4], p[5] = t, x[0], 1.0
+        return
+    if derivative < 0.0:
+        p[0] += 1.0
+        if t != p[3] or x[0] != p[4] or p[5] != 1.0:
+            p[1] += 1.0
+    else:
+        p[2] += 1.0
+        p[3], p[4], p[5] = t, x[0], 0.0
+    w[0] = x[0] * math.cos(t)
+    w[1] = t
+
+
+@njit(dopri5.EVAL_SIG, **JIT)
+def plain_decay(t, x, p, w, derivative):
+    """The same system for a function that knows no derivative < 0."""
+    if derivative > 0.0:
+        w[0] = -x[0] * t
+    else:
+        w[0] = x[0] * math.cos(t)
+        w[1] = t
+
+
+def _with_steps(f, p, tout):
+    steps_t = np.full(10**4, -7.0)
+    steps_y = np.full((10**4, 2), -7.0)
+    progress = np.zeros(PROGRESS)
+    ys = np.empty((tout.size, 2))
+    integrate(f, 0.0, float(tout[-1]), np.array([1.0]), p, tout, 1e-6,
+              np.array([1e-9]), np.inf, 0.0, 0.0, 1e12, 10**6,
+              np.empty((tout.size, 1)), ys, np.empty(1), progress, steps_t,
+              steps_y)
+    k = int(progress[dopri5.STEPS])
+    return steps_t[:k], steps_y[:k], ys
+
+
+def test_outputs_at_a_step_are_asked_for_at_its_last_stage():
+    """The solver asks for a step's outputs with derivative < 0 exactly
+    where its last stage evaluated the derivative (or, should t + h and
+    t_new differ in the last bit, with derivative 0); copying them from
+    there gives what computing them again gives, bit for bit."""
+    tout = np.linspace(0.0, 3.0, 31)
+    p = np.zeros(6)
+    t, y, ys = _with_steps(watched_decay, p, tout)
+    assert t.size > 10 and p[1] == 0.0
+    assert p[0] + p[2] - tout.size == t.size   # one call a step
+    assert p[0] >= t.size - 2                  # all but a rounded t or two
+    t_ref, y_ref, ys_ref = _with_steps(plain_decay, np.zeros(6), tout)
+    np.testing.assert_array_equal(t, t_ref)
+    np.testing.assert_array_equal(y, y_ref)
+    np.testing.assert_array_equal(ys, ys_ref)
+    np.testing.assert_allclose(y[:, 0], np.exp(-t ** 2 / 2) * np.cos(t),
+                               rtol=1e-5)
 
 
 # --------------------------------------------------------- compiled once

@@ -153,7 +153,9 @@ def test_reversal_diverges_alike(case1):
 @pytest.mark.parametrize('name', sorted(faults.FAULTS) + ['paper'])
 def test_kernels_pointwise(case1, name):
     """The compiled right-hand side and outputs equal the python ones
-    to rounding, at states near and far outside the fuzzy universe."""
+    to rounding, at states near and far outside the fuzzy universe; the
+    outputs copied after a derivative (derivative < 0, as the solver
+    asks for them at an accepted step) are those computed afresh."""
     if name == 'paper':
         loop, params = case1.closed_loop, {'t1': 0.5}
     else:
@@ -168,11 +170,14 @@ def test_kernels_pointwise(case1, name):
         t = rng.uniform(0.0, 1.0)
         dx = np.empty(loop.nstates)
         compiled.program.rhs(t, x, compiled.p, dx)
+        copied = np.full(loop.noutputs, np.nan)
+        compiled.program.f(t, x, compiled.p, copied, -1.0)
         want = fast.dynamics(t, x, [])
         np.testing.assert_allclose(dx, want, rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(compiled.output(t, x),
-                                   fast.output(t, x, []), rtol=1e-9,
+        y = compiled.output(t, x)
+        np.testing.assert_allclose(y, fast.output(t, x, []), rtol=1e-9,
                                    atol=1e-12)
+        np.testing.assert_array_equal(copied, y)
         assert np.all(np.isfinite(dx))
 
 

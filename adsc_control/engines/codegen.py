@@ -9,7 +9,10 @@ The module defines one numba function, compiled for
   vector Y), block after block in the diagram's topological order, each
   block's input gathered from Y as the diagram's input matrix says; then
   each block's update into w (``derivative > 0``: dx/dt), or the
-  system's outputs into w.
+  system's outputs into w. ``derivative < 0`` (the solver's call at an
+  accepted step, whose last stage evaluated the derivative at the same
+  (t, x)) copies the system's outputs from the Y of that call: nothing
+  is computed again.
 
 One function, not a right-hand side and an output function that call
 it: numba links the kernels into every function that calls them, and
@@ -44,7 +47,7 @@ __all__ = ['LeafSpec', 'Layout', 'Link', 'NumbaCompileError', 'generate',
            'argument_kinds', 'VERSION', 'STATUS']
 
 #: Bumped when the generated code changes shape: old files are not reused.
-VERSION = '10'
+VERSION = '11'
 
 
 class NumbaCompileError(TypeError):
@@ -520,9 +523,14 @@ def evaluate(t, x, p, w, derivative):
     dx/dt into w (derivative > 0) or the system's outputs into w.
 
     derivative is a float: a literal True or False would compile this
-    function once for each.
+    function once for each. derivative < 0: (t, x) is the point of the
+    last call, a derivative, whose Y is still in p: the outputs are
+    copied from it.
     """
     Y = {Y}
+    if derivative < 0.0:
+{map}
+        return
     U = {U}
     C = {C}
     E = C[0:0]          # the empty x, u or c of a block: one slice less

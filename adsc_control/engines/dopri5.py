@@ -115,7 +115,9 @@ RHS_SIG = types.void(types.float64, _VEC, _VEC, _VEC)
 #: ``out(t, x, p, y)``: write the outputs into ``y``.
 OUT_SIG = types.void(types.float64, _VEC, _VEC, _VEC)
 #: ``f(t, x, p, w, derivative)``: dx/dt into ``w`` if ``derivative > 0``,
-#: else the outputs (the one function the solver calls).
+#: else the outputs (the one function the solver calls); ``derivative <
+#: 0`` says that (t, x) is the point of the last call, a derivative, so
+#: that `f` may copy the outputs it computed then (or compute them again).
 EVAL_SIG = types.void(types.float64, _VEC, _VEC, _VEC, types.float64)
 
 # ------------------------------------------- RK45 (scipy's rk.py, verbatim)
@@ -442,7 +444,11 @@ def integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
     f : numba function of signature `EVAL_SIG`
         ``f(t, x, p, w, 1.0)`` writes the derivative into ``w``;
         ``f(t, x, p, w, 0.0)`` writes the outputs at (t, x) into ``w``
-        (`evaluation` makes one from two functions).
+        (`evaluation` makes one from two functions). The outputs at an
+        accepted step are asked for with ``f(t, x, p, w, -1.0)``, right
+        after the step's last stage evaluated the derivative at that
+        very (t, x): an `f` that keeps what it computed may copy the
+        outputs from it, any other computes them again.
     t0, t_end : float
         Start and end of the segment (t_end < t0 integrates backwards).
     x0 : ndarray, shape (n,)
@@ -630,6 +636,15 @@ def integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
         if not step_accepted:
             break
 
+        # --- the step recorded: its last stage (FSAL) evaluated f at
+        # (t + h, y_new), so f may copy its outputs from that evaluation
+        if recorded < steps_t.size:
+            steps_t[recorded] = t_new
+            f(t_new, y_new, p, steps_y[recorded],
+              -1.0 if t + h == t_new else 0.0)
+            recorded += 1
+            progress[STEPS] = recorded
+
         # --- outputs in (t, t_new]: solve_ivp's t_eval with dense output
         have_q = False
         while filled < m and direction * (tout[filled] - t_new) <= 0.0:
@@ -645,16 +660,11 @@ def integrate_compiled(f, t0, t_end, x0, p, tout, rtol, atol,
             filled += 1
             progress[ROWS] = filled
 
-        # --- accept: FSAL, the step recorded, and the guards
+        # --- accept: FSAL, and the guards
         _copy(K[N_STAGES], K[0])
         y, y_new = y_new, y
         t = t_new
         progress[T_ACCEPTED] = t
-        if recorded < steps_t.size:
-            steps_t[recorded] = t
-            f(t, y, p, steps_y[recorded], 0.0)
-            recorded += 1
-            progress[STEPS] = recorded
         if _max_abs(y) > state_bound:
             status = STATE_BOUND
         elif direction * (t - t_end) >= 0:
