@@ -308,7 +308,7 @@ class _Approximator:
 # three after it are 0.0 too)
 # w = [memberships of x_1..x_(n_x) (n_x*m), ξ_i (M), a spare (M/m),
 #      Φ_i's operand (M, if matrix)]
-_CENTERS = 13       # where c_1 is
+_CENTERS = 4 + 9    # where c_1 is: after the approximator's 4, the grid's 9
 
 
 def _kernel_row(x, p, row, m):
