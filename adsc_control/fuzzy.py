@@ -4,7 +4,9 @@ The rule base is the full grid of Gaussian memberships over the inputs
 with the product t-norm, so the normalized basis (4) factorizes into the
 Kronecker product of one normalized membership vector per input. That is
 how it is evaluated here: ``n_inputs * m`` exponentials instead of
-``m**n_inputs`` products, and no 0/0 far outside the universe.
+``m**n_inputs`` products (the compiled kernel needs two per input when
+the centres are evenly spaced: `_kernel_row_uniform`), and no 0/0 far
+outside the universe.
 
 Beyond the paper, ``fuzzy_approximator(..., theta_max=r)`` projects θ̂_i
 onto the ball |θ̂_i| <= r (`project_ball`, the smooth projection of
